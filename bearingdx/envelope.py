@@ -16,6 +16,7 @@ window-corrected, so a component ``a cos(2 pi f t)`` of the envelope shows as a 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -155,6 +156,14 @@ def band_analytic(
     return z, fs * m / n
 
 
+@functools.lru_cache(maxsize=64)
+def _hann(n: int) -> np.ndarray:
+    """Periodic Hann window of ``n`` samples, read-only (a band search reuses a few lengths)."""
+    w = ssig.get_window("hann", n, fftbins=True)
+    w.flags.writeable = False
+    return w
+
+
 def amplitude_spectrum(
     e: np.ndarray, fs: float, *, window: Literal["hann"] | None = "hann",
 ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -167,7 +176,7 @@ def amplitude_spectrum(
     n = e.size
     e = e - e.mean()
     if window == "hann":
-        w = ssig.get_window("hann", n, fftbins=True)
+        w = _hann(n)
     elif window is None:
         w = np.ones(n)
     else:
@@ -313,8 +322,15 @@ def local_floor(
     """Median of ``amp`` over ``half_width_bins`` on either side of ``[lo_idx, hi_idx]``."""
     a = max(lo_idx - half_width_bins, 1)
     b = min(hi_idx + half_width_bins + 1, amp.size)
-    sel = np.r_[amp[a:lo_idx], amp[hi_idx + 1:b]]
-    return float(np.median(sel)) if sel.size else float("nan")
+    sel = np.concatenate((amp[a:lo_idx], amp[hi_idx + 1:b]))
+    n = sel.size
+    if n == 0:
+        return float("nan")
+    # np.median's own arithmetic (mean of the two middle values), without its overhead: the
+    # fault search calls this thousands of times per record
+    k = n // 2
+    part = np.partition(sel, (k - 1, k) if n % 2 == 0 else k)
+    return float(part[k]) if n % 2 else float((part[k - 1] + part[k]) / 2)
 
 
 def band_metrics(

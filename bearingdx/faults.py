@@ -129,12 +129,14 @@ def _excluded_cum(excluded: np.ndarray) -> np.ndarray:
 
 
 def _teeth(
-    R: np.ndarray, df: float, pos: np.ndarray, orders: np.ndarray, n: int,
+    R: np.ndarray, df: float, pos: np.ndarray, orders: np.ndarray, n: int | np.ndarray,
     excluded: np.ndarray, hit_pfa: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Comb teeth at ``pos`` (Hz): hit flags, peak frequencies, orders and peak ratios.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Comb teeth at ``pos`` (Hz): hit flags, peak frequencies, orders and peak ratios of the
+    teeth kept, and their indices into ``pos``.
 
-    Window: +-(1 + m / 2n) bins (the fundamental's +-1/2 bin scaled by m/n); a tooth whose
+    Window: +-(1 + m / 2n) bins (the fundamental's +-1/2 bin scaled by m/n; ``n`` a scalar or
+    one order per position, so that several combs are evaluated in one call); a tooth whose
     window, widened by one bin, touches an ``excluded`` bin (boolean mask over the SES bins)
     is dropped; a hit exceeds the ``hit_pfa`` threshold of the maximum over its window."""
     nR = R.size
@@ -146,19 +148,18 @@ def _teeth(
     cum = excluded if excluded.size == nR + 1 else _excluded_cum(excluded)
     a, b = np.clip(lo - 1, 0, nR), np.clip(hi + 2, 0, nR)
     keep &= cum[b] - cum[a] == 0
-    pos, tol, orders = pos[keep], tol[keep], orders[keep]
-    if pos.size == 0:
+    kept = np.flatnonzero(keep)
+    if kept.size == 0:
         e = np.zeros(0)
-        return e.astype(bool), e, e, e
-    i0 = np.ceil(pos / df - tol).astype(int)
-    i1 = np.floor(pos / df + tol).astype(int)
+        return e.astype(bool), e, e, e, kept
+    i0, i1, orders = lo[kept], hi[kept], orders[kept]
     w = np.maximum(i1 - i0 + 1, 1)
     idx = i0[:, None] + np.arange(int(w.max()))[None, :]
     vals = np.where(idx <= i1[:, None], R[np.minimum(idx, nR - 1)], -np.inf)
     jj = np.argmax(vals, axis=1)
-    rpk = vals[np.arange(pos.size), jj]
+    rpk = vals[np.arange(kept.size), jj]
     thr_w = -np.log2(-np.expm1(np.log1p(-hit_pfa) / w))  # _window_threshold, vectorised
-    return rpk > thr_w, (i0 + jj) * df, orders, rpk
+    return rpk > thr_w, (i0 + jj) * df, orders, rpk, kept
 
 
 def _tooth_level(on: np.ndarray, orders: np.ndarray, ratios: np.ndarray) -> dict[str, Any]:
@@ -196,7 +197,7 @@ def known_comb_level(
     m = np.arange(1, int(0.98 * fmax / fc))
     m = m[m % n != 0]
     excluded = _excluded_cum(excluded)
-    on, _, m_on, r_on = _teeth(R, df, m * fc, m.astype(float), n, excluded, hit_pfa)
+    on, _, m_on, r_on, _ = _teeth(R, df, m * fc, m.astype(float), n, excluded, hit_pfa)
     k1 = int(on.sum())
     # the comb was established in another band: its hits here give the tooth level
     return {"order": n, "fundamental_hz": fc, "fitted_fundamental_hz": fc,
@@ -265,29 +266,45 @@ def comb_explanation(
         return None
     excluded = _excluded_cum(excluded)
     n_orders = nmax - 1
-    best: dict[str, Any] | None = None
+    # every order's teeth (m fc) and between-teeth positions ((m + 1/2) fc) in one pass
+    ns, ms = [], []
     for n in range(2, nmax + 1):
-        fc = f_line / n
-        mmax = int(0.98 * fmax / fc) - 1
+        mmax = int(0.98 * fmax / (f_line / n)) - 1
         if max_order is not None:
             mmax = min(max_order * n, mmax)
         if mmax < 3:
             continue
         m = np.arange(1, mmax + 1)
         m = m[m % n != 0]
-
-        on, f_on, m_on, r_on = _teeth(R, df, m * fc, m.astype(float), n, excluded, hit_pfa)
-        off, _, _, _ = _teeth(R, df, (m + 0.5) * fc, m + 0.5, n, excluded, hit_pfa)
-        if on.size < 3 or off.size < 3:
+        ns.append(np.full(m.size, n))
+        ms.append(m.astype(float))
+    if not ns:
+        return None
+    n_all, m_all = np.concatenate(ns), np.concatenate(ms)
+    fc_all = f_line / n_all
+    on, f_on, m_on, r_on, k_on = _teeth(R, df, m_all * fc_all, m_all, n_all, excluded, hit_pfa)
+    off, _, _, _, k_off = _teeth(R, df, (m_all + 0.5) * fc_all, m_all + 0.5, n_all, excluded,
+                                 hit_pfa)
+    g_on, g_off = n_all[k_on], n_all[k_off]
+    n_tested_on = np.bincount(g_on, minlength=nmax + 1)
+    n_tested_off = np.bincount(g_off, minlength=nmax + 1)
+    n_hits_on = np.bincount(g_on, weights=on, minlength=nmax + 1).astype(int)
+    n_hits_off = np.bincount(g_off, weights=off, minlength=nmax + 1).astype(int)
+    best: dict[str, Any] | None = None
+    for n in np.unique(n_all):
+        n1, n2 = int(n_tested_on[n]), int(n_tested_off[n])
+        if n1 < 3 or n2 < 3:
             continue
-        k1, k2 = int(on.sum()), int(off.sum())
-        p = fisher_greater(k1, int(on.size), k2, int(off.size))
+        k1, k2 = int(n_hits_on[n]), int(n_hits_off[n])
+        p = fisher_greater(k1, n1, k2, n2)
         if best is None or p < best["p_value"]:
-            best = {"order": n, "fundamental_hz": fc, "hits_on_comb": k1,
-                    "tested_on_comb": int(on.size), "hits_between": k2,
-                    "tested_between": int(off.size), "p_value": p, "_f": f_on[on],
-                    "_m": m_on[on],
-                    **_tooth_level(on, m_on, r_on)}
+            sel = g_on == n
+            on_n, m_n = on[sel], m_on[sel]
+            best = {"order": int(n), "fundamental_hz": f_line / n, "hits_on_comb": k1,
+                    "tested_on_comb": n1, "hits_between": k2,
+                    "tested_between": n2, "p_value": p, "_f": f_on[sel][on_n],
+                    "_m": m_n[on_n],
+                    **_tooth_level(on_n, m_n, r_on[sel])}
     if best is None:
         return None
     level = alpha / n_orders
@@ -637,21 +654,29 @@ def identify_fault(
         c = c[(c > 0) & (c < fmax)]
         ci = np.rint(c / df).astype(int)
         nR = Rr.size
-        mask = np.zeros(nR, bool)
-        above = Rr > t_skirt
-        from scipy.ndimage import label
+        from scipy.ndimage import find_objects, label
 
-        lab, _ = label(above)
+        lab, _ = label(Rr > t_skirt)
+        runs = find_objects(lab)
+        run_lo = np.array([-1] + [r[0].start for r in runs])  # by label; 0 = not a run
+        run_hi = np.array([-1] + [r[0].stop - 1 for r in runs])
         cap = np.ceil(slip * c / df).astype(int) + 2
-        for i, cp in zip(ci, cap, strict=True):
-            a, b = max(i - 2, 0), min(i + 3, nR)
-            mask[a:b] = True
-            ids = np.unique(lab[a:b])
-            for lid in ids[ids > 0]:
-                run = np.flatnonzero(lab[max(i - cp, 0):min(i + cp + 1, nR)] == lid)
-                if run.size:
-                    mask[max(i - cp, 0) + run[0]:max(i - cp, 0) + run[-1] + 1] = True
-        return mask
+        # intervals [s, e] to mask: +-2 bins around each line, and every skirt run touching
+        # those bins, clipped to the line's slip window
+        s_ = [np.maximum(ci - 2, 0)]
+        e_ = [np.minimum(ci + 2, nR - 1)]
+        for d in range(-2, 3):
+            j = ci + d
+            ok = (j >= 0) & (j < nR)
+            lid = np.where(ok, lab[np.clip(j, 0, nR - 1)], 0)
+            ok &= lid > 0
+            s_.append(np.maximum(run_lo[lid[ok]], np.maximum(ci[ok] - cap[ok], 0)))
+            e_.append(np.minimum(run_hi[lid[ok]], np.minimum(ci[ok] + cap[ok], nR - 1)))
+        s0, e0 = np.concatenate(s_), np.concatenate(e_)
+        edges = np.zeros(nR + 1, np.int64)
+        np.add.at(edges, s0, 1)
+        np.add.at(edges, e0 + 1, -1)
+        return np.cumsum(edges[:-1]) > 0
 
     t_skirt = 10 ** (detection_threshold_db(sideband_pfa, 1) / 10)
 
