@@ -547,6 +547,7 @@ def identify_fault(
         mod = _MOD[name]
         fm = freqs[mod] * (s_est if mod == "ftf" else 1.0)
         sbs = []
+        amp_p = np.sqrt(P)
         for h, _c, _w, _fl in rows:
             for s in (-1, 1):
                 cs = h * f_est + s * fm
@@ -558,7 +559,7 @@ def identify_fault(
                 t_sb = 10 ** (detection_threshold_db(sideband_pfa, i1 - i0 + 1) / 10)
                 j = i0 + int(np.argmax(P[i0:i1 + 1]))
                 hw = max(5 * (i1 - i0 + 1), 40)
-                fls = max(local_floor(np.sqrt(P), i0, i1, hw), 1e-300) ** 2
+                fls = max(local_floor(amp_p, i0, i1, hw), 1e-300) ** 2
                 ratio = P[j] / fls
                 sbs.append({
                     "fault": FAULT_NAMES[name],
