@@ -336,7 +336,8 @@ def analyze(
             size = size_detections(detections, bearing=brg, fs=fs_used, rpm=rpm_used,
                                    measured_bpfo_hz=bpfo_meas, depth=depth,
                                    regime=regime, **load_kw)  # type: ignore[arg-type]
-            why = (detections.extra or {}).get("entry_rejected_reason")
+            why = ((detections.extra or {}).get("entry_rejected_reason")
+                   or (detections.extra or {}).get("exit_rejected_reason"))
             if not size.resolvable and why:
                 # say why no length is given, next to the bound, not only among the warnings
                 size = replace(size, notes=size.notes + (f"not sized: {why}",))
@@ -422,10 +423,13 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
     scatter = info["replicate_dt_std_s"]
     options.update(calibration_replicate_dt_std_s=scatter if math.isfinite(scatter) else None)
     out = size_calibrated(size, curve, fs, depth=depth or DEFAULT_SIM_DEPTH,
-                          ball_radius=brg.ball_diameter / 2,
+                          ball_radius=brg.ball_diameter / 2, bearing=brg,
                           dt_scatter=scatter if math.isfinite(scatter) else None,
                           n_replicates=info["replicates"])
-    if out.method != "model-calibrated":
+    if not out.resolvable:
+        warnings.append("model calibration: " + next(
+            (n for n in out.notes if n.startswith("not sized:")), "not sized"))
+    elif out.method != "model-calibrated":
         warnings.append("model calibration did not bracket the measured interval; the "
                         "geometric size is reported")
     return out

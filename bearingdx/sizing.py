@@ -437,53 +437,81 @@ class CalibrationCurve:
                         float((L[i + 1] - L[i]) / (d1 - d0))))
         return out
 
+    def chains(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The curve's monotone pieces: maximal runs of consecutive (by length) finite points
+        whose dt rises strictly, as (lengths, dt) arrays of at least two points. A longer
+        spall cannot give a shorter interval (physics notes section 2), so a fall between
+        two points means one of them is a failed simulated detection: the inversion never
+        interpolates across it."""
+        ok = np.isfinite(self.dt) & np.isfinite(self.lengths)
+        L, d = self.lengths[ok], self.dt[ok]
+        order = np.argsort(L, kind="stable")
+        L, d = L[order], d[order]
+        out: list[tuple[np.ndarray, np.ndarray]] = []
+        start = 0
+        for i in range(1, L.size + 1):
+            if i == L.size or not d[i] > d[i - 1]:
+                if i - start >= 2:
+                    out.append((L[start:i], d[start:i]))
+                start = i
+        return out
+
+    def chain_solutions(self, dt: float) -> list[tuple[float, float, float]]:
+        """Every solution of dt(L) = ``dt`` (s), one per monotone piece (:meth:`chains`)
+        that spans it: (length m, dL/d(dt) of the piece's PCHIP interpolant there, m/s, and
+        the secant dL/d(dt) of the two simulated points bracketing it, m/s - what the
+        simulations themselves say about the local slope)."""
+        from scipy.interpolate import PchipInterpolator
+
+        out = []
+        if not math.isfinite(dt):
+            return out
+        for L, d in self.chains():
+            if not d[0] <= dt <= d[-1]:
+                continue
+            f = PchipInterpolator(d, L)
+            k = int(np.clip(np.searchsorted(d, dt), 1, d.size - 1))
+            out.append((float(f(dt)), float(f.derivative()(dt)),
+                        float((L[k] - L[k - 1]) / (d[k] - d[k - 1]))))
+        return out
+
     def invert(self, dt: float) -> tuple[float, float, float]:
         """(length, dL/d(dt), ambiguity) at ``dt``.
 
-        A monotone increasing curve is inverted by PCHIP (ambiguity 0). Otherwise every
-        crossing of a rising segment of the piecewise-linear curve is a solution: the median
-        one is returned and the ambiguity is half their range (a real uncertainty of the
-        model-based inversion).
-        NaN when dt is outside the curve.
+        The curve is inverted by PCHIP on the monotone piece (:meth:`chains`) that spans the
+        measured dt - never across a fall, which is a failed simulated detection. When
+        several pieces span it (two competing points, each possibly the failure), every one
+        gives a solution: the midpoint of their range is returned with the mean slope and the
+        ambiguity is half the range (a real uncertainty of the model-based inversion).
+        NaN when no piece spans dt.
         """
-        from scipy.interpolate import PchipInterpolator
+        sols = self.chain_solutions(dt)
+        return _combine_solutions(sols)
 
-        ok = np.isfinite(self.dt)
-        L, d = self.lengths[ok], self.dt[ok]
-        if L.size < 2:
-            return math.nan, math.nan, math.nan
-        order = np.argsort(L)
-        L, d = L[order], d[order]
-        if np.all(np.diff(d) > 0):
-            if not (d[0] <= dt <= d[-1]):
-                return math.nan, math.nan, math.nan
-            f = PchipInterpolator(d, L)
-            return float(f(dt)), float(f.derivative()(dt)), 0.0
-        sols = self.solutions(dt)
-        if not sols:
-            return math.nan, math.nan, math.nan
-        sols.sort()
-        mid = sols[len(sols) // 2]
-        amb = 0.5 * (sols[-1][0] - sols[0][0])
-        slope = mid[1] if mid[1] > 0 else float(np.median([abs(s[1]) for s in sols]))
-        return mid[0], slope, amb
+
+def _combine_solutions(sols: list[tuple[float, float, float]]) -> tuple[float, float, float]:
+    """(midpoint length, mean slope, half range) of per-piece solutions; NaN when none."""
+    if not sols:
+        return math.nan, math.nan, math.nan
+    if len(sols) == 1:
+        return sols[0][0], sols[0][1], 0.0
+    ls = [v[0] for v in sols]
+    return (0.5 * (min(ls) + max(ls)), float(np.mean([abs(v[1]) for v in sols])),
+            0.5 * (max(ls) - min(ls)))
 
 
 def calibration_curve(detect: Callable[[np.ndarray, float], float], simulator: Simulator,
                       lengths: Sequence[float], depth: float | None, *, detector: str = "",
-                      seed: int = 0, refine_at: float | None = None, n_refine: int = 0,
-                      progress: ProgressCallback | None = None,
+                      seed: int = 0, progress: ProgressCallback | None = None,
                       cancel: threading.Event | None = None) -> CalibrationCurve:
-    """Run ``simulator`` at each candidate length and ``detect(samples, fs) -> dt`` on it.
-
-    With ``refine_at`` (a measured dt, s) and ``n_refine`` > 0, ``n_refine`` more lengths are
-    simulated inside the bracket of the coarse curve that contains ``refine_at``.
-    """
+    """Run ``simulator`` at each candidate length and ``detect(samples, fs) -> dt`` on it
+    (NaN where the detector raises a :class:`~bearingdx.errors.ParameterError`). The
+    replicated, failure-resistant curve with refinement next to the solution is
+    :func:`robust_calibration_curve`."""
     lengths = [float(v) for v in sorted(lengths)]
-    total = len(lengths) + (n_refine if refine_at is not None else 0)
+    total = len(lengths)
     done: list[tuple[float, float]] = []
-
-    def one(L: float) -> None:
+    for L in lengths:
         check_cancel(cancel)
         report(progress, len(done) / total, f"calibration: simulating {L * 1e3:.2f} mm")
         try:
@@ -492,16 +520,6 @@ def calibration_curve(detect: Callable[[np.ndarray, float], float], simulator: S
         except ParameterError:
             v = math.nan
         done.append((L, v))
-
-    for L in lengths:
-        one(L)
-    if refine_at is not None and n_refine > 0 and math.isfinite(refine_at):
-        pts = sorted(done)
-        for (l0, d0), (l1, d1) in zip(pts[:-1], pts[1:], strict=True):
-            if math.isfinite(d0) and math.isfinite(d1) and d0 <= refine_at <= d1:
-                for L in np.linspace(l0, l1, n_refine + 2)[1:-1]:
-                    one(float(L))
-                break
     report(progress, 1.0, "calibration done")
     done.sort()
     return CalibrationCurve(np.array([a for a, _ in done]), np.array([b for _, b in done]),
@@ -643,13 +661,31 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     return CalibrationCurve(La[order], dk[order], detector), info
 
 
+#: Largest relative 1-sigma uncertainty of a model-calibrated size still reported as a
+#: number: above it the 2-sigma interval spans more than +-50 %, i.e. the record cannot tell
+#: the size from one half as large again or smaller - the curve does not pin it.
+MAX_RELATIVE_UNCERTAINTY = 0.25
+#: Admissible local slope dL/d(dt) of a calibration curve, in units of the ball's speed
+#: along the outer race v = r_0 omega_c. The physics gives v (exit at the trailing edge, at
+#: re-contact or x_b before it: the exit moves with the trailing edge) to 2 v (bridged: exit
+#: at mid-spall), physics notes section 2; the detector's timing biases are offsets that
+#: hardly change with L. The band is that range widened by a factor 2 each way for the
+#: noise of the simulated points: flatter in dt than 4 v (dt hardly changes with L) the
+#: detector reads the same interval whatever the size - the record's dt does not determine
+#: it; steeper than v / 2 the detector switched events between two simulated sizes.
+CALIBRATION_SLOPE_BAND = (0.5, 4.0)
+
+
 def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
                     speed_uncertainty: float | None = None, *, depth: float | None = None,
                     ball_radius: float | None = None, dt_scatter: float | None = None,
-                    n_replicates: int = 1) -> SpallSize:
-    """Model-calibrated size: invert ``curve`` at the measured dt; the uncertainty components
-    are those of ``geometric`` re-mapped through the curve's slope. Falls back to
-    ``geometric`` (with a note) when the measured dt is outside the calibrated range.
+                    n_replicates: int = 1, bearing: Bearing | None = None,
+                    max_relative_uncertainty: float = MAX_RELATIVE_UNCERTAINTY
+                    ) -> SpallSize:
+    """Model-calibrated size: invert ``curve`` at the measured dt on the monotone piece that
+    spans it (:meth:`CalibrationCurve.chain_solutions`); the uncertainty components are those
+    of ``geometric`` re-mapped through the curve's slope.
+
     ``dt_scatter`` (s) is the detector's dt spread between independent simulated records of
     one length (``n_replicates`` runs per curve point): the measured record is one such draw
     and each curve point a median of ``n_replicates``, so it adds the component
@@ -658,15 +694,79 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
     With the simulated ``depth`` and the ``ball_radius`` (m) the regime reported is the
     notes' one for the calibrated length, except that a ``contact-loss`` geometric size stays
     ``contact-loss`` (the simulations' geometric ball path on the 5-DOF model is that
-    physics, docs/physics/double-impact.md)."""
+    physics, docs/physics/double-impact.md).
+
+    Checks (each says what it found in the notes):
+
+    * slope: with the ``bearing`` (for r_0; omega_c from ``geometric``) a solution counts
+      only where the bracketing simulated points' secant dL/d(dt) lies in
+      :data:`CALIBRATION_SLOPE_BAND` x r_0 omega_c. When every solution is flatter, the
+      size is *not resolvable* (the detector gives this dt for a range of sizes); when every
+      one is steeper (the detector switched events between two simulated sizes), the
+      calibration says nothing and ``geometric`` is kept.
+    * outside: a measured dt longer than every simulated size gives (beyond the replicate
+      scatter) is not explained by the model: not resolvable; otherwise, outside the
+      curve, ``geometric`` is kept.
+    * precision: a calibrated 1-sigma uncertainty above ``max_relative_uncertainty`` of the
+      size: not resolvable (the record does not pin the size).
+
+    A refusal is a :class:`SpallSize` with ``resolvable`` False, ``method``
+    "model-calibrated", no length, and the reason in ``notes`` (prefixed "not sized:").
+    """
     if not geometric.resolvable:
         return geometric
-    L, dldt, ambiguity = curve.invert(geometric.dt)
     cal = curve.to_dict()
-    if not math.isfinite(L):
-        return SpallSize(**{**geometric.__dict__, "notes": geometric.notes + (
-            "model calibration did not bracket the measured interval; geometric size kept",),
-            "calibration": cal})
+
+    def refuse(why: str, comp: dict[str, float] | None = None) -> SpallSize:
+        return SpallSize(None, None, geometric.regime, "model-calibrated", False,
+                         geometric.min_resolvable, geometric.dt, geometric.dt_stderr,
+                         geometric.omega_cage, geometric.cage_source, comp or {}, None,
+                         geometric.notes + (f"not sized: {why}",), cal, geometric.exit_model)
+
+    def keep_geometric(why: str) -> SpallSize:
+        return SpallSize(**{**geometric.__dict__, "notes": geometric.notes + (why,),
+                            "calibration": cal})
+
+    dt = geometric.dt
+    sols = curve.chain_solutions(dt)
+    if not sols:
+        fin = curve.dt[np.isfinite(curve.dt)]
+        margin = 3.0 * dt_scatter if dt_scatter is not None and math.isfinite(dt_scatter) else 0.0
+        top_measured = bool(np.isfinite(curve.dt[np.argmax(curve.lengths)]))
+        if fin.size >= 2 and top_measured and dt > float(fin.max()) + margin:
+            return refuse(f"the measured interval {dt * 1e3:.3g} ms is longer than the model "
+                          f"gives for any simulated size (longest {fin.max() * 1e3:.3g} ms at "
+                          f"up to {curve.lengths.max() * 1e3:.3g} mm"
+                          + (f", + 3 x the {dt_scatter * 1e3:.2g} ms replicate scatter"  # type: ignore[operator]
+                             if margin else "")
+                          + "): the model does not explain the record (model calibration did "
+                          "not bracket the measured interval)")
+        return keep_geometric("model calibration did not bracket the measured interval; "
+                              "geometric size kept")
+    notes = geometric.notes
+    if bearing is not None:
+        v = bearing.outer_race_radius * geometric.omega_cage
+        lo, hi = CALIBRATION_SLOPE_BAND[0] * v, CALIBRATION_SLOPE_BAND[1] * v
+        good = [sv for sv in sols if lo <= sv[2] <= hi]
+        if not good:
+            flat = [sv for sv in sols if sv[2] > hi]
+            slopes = ", ".join(f"{sv[2] / v:.2g}" for sv in sols)
+            if flat:
+                return refuse(
+                    f"the calibration curve is flat at the measured interval (local dL/d(dt) "
+                    f"{slopes} x r0 omega_c, above {CALIBRATION_SLOPE_BAND[1]:g}): the "
+                    "detector gives this interval on simulated records of a range of sizes, "
+                    "so the interval does not determine the size")
+            return keep_geometric(
+                f"model calibration rejected: the curve is steeper than the kinematics allow "
+                f"at the measured interval (local dL/d(dt) {slopes} x r0 omega_c, below "
+                f"{CALIBRATION_SLOPE_BAND[0]:g}: the detector switched events between two "
+                "simulated sizes); geometric size kept")
+        if len(good) < len(sols):
+            notes = notes + (f"{len(sols) - len(good)} of {len(sols)} calibration solutions "
+                             "dropped: their local slope is outside the kinematic range",)
+        sols = good
+    L, dldt, ambiguity = _combine_solutions(sols)
     su = speed_uncertainty if speed_uncertainty is not None else (
         0.002 if geometric.cage_source == "measured BPFO" else 0.01)
     comp = {
@@ -677,12 +777,32 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
     if dt_scatter is not None and math.isfinite(dt_scatter):
         comp["record_to_record"] = (abs(dldt) * dt_scatter
                                     * math.sqrt(1.0 + 1.0 / max(1, n_replicates)))
-    notes = geometric.notes
     if ambiguity > 0:
         comp["calibration_ambiguity"] = ambiguity
         notes = notes + ("the calibrated dt(L) curve is not monotone: several sizes give the "
                          "measured interval; their half-range is part of the uncertainty",)
     unc = math.sqrt(sum(v * v for v in comp.values()))
+    # every simulated size whose dt lies within 2 sigma of the measured one (sigma of the
+    # measured dt: pass-to-pass, record-to-record, sampling) explains the record as well:
+    # a non-monotone floor of the detector (small sizes all giving about the same dt) can
+    # hold such points far from the piece's solution, which the local slope cannot show
+    sig_dt = math.sqrt(geometric.dt_stderr**2 + 1.0 / (6.0 * fs * fs) + (
+        dt_scatter**2 if dt_scatter is not None and math.isfinite(dt_scatter) else 0.0))
+    fin = np.isfinite(curve.dt)
+    near = curve.lengths[fin][np.abs(curve.dt[fin] - dt) <= 2.0 * sig_dt]
+    span = np.concatenate([near, [v[0] for v in sols]])
+    if np.max(np.abs(span - L)) > 2.0 * max_relative_uncertainty * L:
+        return refuse(f"simulated sizes from {span.min() * 1e3:.3g} to {span.max() * 1e3:.3g} "
+                      f"mm all give intervals within 2 sigma ({2e3 * sig_dt:.2g} ms) of the "
+                      f"measured {dt * 1e3:.3g} ms, sizes more than "
+                      f"{2 * max_relative_uncertainty:.0%} from the {L * 1e3:.3g} mm solution: "
+                      "the interval does not determine the size", comp)
+    if unc > max_relative_uncertainty * L:
+        worst = max(comp, key=lambda k: comp[k])
+        return refuse(f"the calibrated size {L * 1e3:.3g} mm would carry a 1-sigma "
+                      f"uncertainty of {unc * 1e3:.2g} mm ({unc / L:.0%}, mostly "
+                      f"{worst.replace('_', ' ')}), above {max_relative_uncertainty:.0%}: the "
+                      "calibration does not pin the size", comp)
     ratio = abs(dldt) * geometric.dt / geometric.length if geometric.length else 1.0
     spread = geometric.spread * ratio if geometric.spread is not None else None
     regime = geometric.regime

@@ -94,6 +94,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
             seed=1000 + case["seed"], n_refine=3)
         scatter = info["replicate_dt_std_s"]
         cal = size_calibrated(geo, curve, fs, depth=depth, ball_radius=b.ball_diameter / 2,
+                              bearing=b,
                               dt_scatter=scatter if math.isfinite(scatter) else None,
                               n_replicates=info["replicates"])
         out.update(cal_rejected_mm=info["rejected_mm"], cal_refined_mm=info["refined_mm"],

@@ -17,6 +17,7 @@ from bearingdx.sizing import (
     cage_speed,
     calibration_curve,
     default_candidates,
+    robust_calibration_curve,
     size_calibrated,
     size_detections,
     size_from_interval,
@@ -202,9 +203,10 @@ def test_synthetic_campaign_geometric_and_calibrated():
         def measure(x, f, fixed=fixed, ctx=ctx):
             return fixed.detect(x, f, ctx).dt_best
 
-        curve = calibration_curve(measure, sim, default_candidates(geo.length, 5, bearing=B),
-                                  c["depth"], seed=100, refine_at=geo.dt, n_refine=2)
-        cal = size_calibrated(geo, curve, fs, depth=c["depth"], ball_radius=rb)
+        curve, info = robust_calibration_curve(
+            measure, sim, default_candidates(geo.length, 5, bearing=B), c["depth"], geo.dt,
+            seed=100, n_refine=2, replicates=1)
+        cal = size_calibrated(geo, curve, fs, depth=c["depth"], ball_radius=rb, bearing=B)
         assert cal.method == "model-calibrated"
         assert cal.regime == ("bridged" if cal.length < limit else "bottoming")
         cal_err.append(abs(cal.length / c["L"] - 1))
@@ -354,3 +356,123 @@ def test_contact_loss_uncertainty_components_bracket_the_re_contact_gap():
                                          recontact_deflection(B, 1000.0))]
     assert sa.components["assumed_load"] == pytest.approx(0.5 * (e[1] - e[0]), rel=2e-2)
     assert sa.uncertainty > s.uncertainty
+
+
+# --- calibration-curve checks (independent reference: bridged kinematics, L = 2 r0 sin(wc dt),
+# physics notes section 2, for which dL/d(dt) = 2 r0 wc cos(wc dt) ~ 2 v, v = r0 wc) ----------
+
+_RPM_C, _FS_C = 1200.0, 48000.0
+
+
+def _bridged_dt(L):
+    return math.asin(L / (2 * R0)) / _omega(_RPM_C)
+
+
+def _geo_for(L, **kw):
+    return size_from_interval(_bridged_dt(L), bearing=B, fs=_FS_C, rpm=_RPM_C,
+                              regime="bridged", dt_stderr=kw.pop("dt_stderr", 1e-6), **kw)
+
+
+def test_non_monotone_curve_inverts_on_the_physical_piece():
+    from bearingdx.sizing import CalibrationCurve
+
+    Lg = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]) * 1e-3
+    d = np.array([_bridged_dt(v) for v in Lg])
+    d[1] = _bridged_dt(5.5e-3)  # the 2 mm run locked on a later event: dt far too long
+    curve = CalibrationCurve(Lg, d, "x")
+    assert [p[0].size for p in curve.chains()] == [2, 4]  # split at the fall, never bridged
+    L_true = 3.2e-3
+    sols = curve.chain_solutions(_bridged_dt(L_true))
+    assert len(sols) == 2
+    # the spurious piece (1 -> 2 mm) spans the measured dt with the secant 1 mm / (dt(5.5) -
+    # dt(1)): about 0.44 v, flatter than bridging (2 v) or any exit at the trailing edge (v)
+    v = R0 * _omega(_RPM_C)
+    assert sols[0][2] == pytest.approx(1e-3 / (_bridged_dt(5.5e-3) - _bridged_dt(1e-3)))
+    assert sols[0][2] < 0.5 * v
+    # without the bearing there is no kinematic reference: both solutions, their half range
+    # as the ambiguity
+    L_mid, _, amb = curve.invert(_bridged_dt(L_true))
+    assert amb == pytest.approx(0.5 * (L_true - sols[0][0]), rel=1e-4)
+    assert L_mid == pytest.approx(0.5 * (L_true + sols[0][0]), rel=1e-4)
+    # with it, only the piece whose slope is physical counts: the true size, no ambiguity
+    cal = size_calibrated(_geo_for(L_true), curve, _FS_C, bearing=B)
+    assert cal.method == "model-calibrated" and cal.resolvable
+    assert cal.length == pytest.approx(L_true, rel=2e-3)  # PCHIP on a near-linear piece
+    assert "calibration_ambiguity" not in cal.components
+    assert any("dropped" in n for n in cal.notes)
+
+
+def test_flat_calibration_curve_gives_not_resolvable():
+    # a detector floor: below 1.5 mm every simulated size gives ~0.12 ms (slope 0.005 ms/mm,
+    # dL/d(dt) = 200 m/s, far flatter than the 2 v of bridging); above, the kinematics
+    from bearingdx.sizing import CalibrationCurve
+
+    Lg = np.array([0.3, 0.6, 1.0, 1.5, 2.5, 4.0]) * 1e-3
+    floor = 0.12e-3 + 0.005 * Lg
+    d = np.where(Lg < 1.4e-3, floor, [_bridged_dt(v) for v in Lg])
+    curve = CalibrationCurve(Lg, d, "x")
+    dt = float(0.12e-3 + 0.005 * 0.8e-3)
+    geo = size_from_interval(dt, bearing=B, fs=_FS_C, rpm=_RPM_C, regime="bridged",
+                             dt_stderr=1e-6)
+    cal = size_calibrated(geo, curve, _FS_C, bearing=B)
+    assert not cal.resolvable and cal.length is None and cal.method == "model-calibrated"
+    assert any(n.startswith("not sized:") and "flat" in n for n in cal.notes)
+    # without the bearing the same curve still refuses: the implied uncertainty
+    # |dL/d(dt)| sigma_dt is far above 25 % of the size
+    cal2 = size_calibrated(geo, curve, _FS_C, dt_scatter=10e-6, n_replicates=3)
+    assert not cal2.resolvable and any("does not" in n for n in cal2.notes)
+
+
+def test_steep_jump_in_the_curve_keeps_the_geometric_size():
+    # between 2 and 2.5 mm the simulated detections switch events (dt jumps by 2 ms): no
+    # ball path gives dL/d(dt) = 0.5 mm / 2 ms = 0.25 m/s << v / 2
+    from bearingdx.sizing import CalibrationCurve
+
+    Lg = np.array([1.0, 1.5, 2.0, 2.5, 3.0]) * 1e-3
+    d = np.array([_bridged_dt(v) for v in Lg])
+    d[3:] += 2e-3
+    curve = CalibrationCurve(Lg, d, "x")
+    geo = _geo_for(2.2e-3)
+    dt = _bridged_dt(2.2e-3) + 0.5e-3  # lies on the jump only
+    geo = size_from_interval(dt, bearing=B, fs=_FS_C, rpm=_RPM_C, regime="bridged",
+                             dt_stderr=1e-6)
+    cal = size_calibrated(geo, curve, _FS_C, bearing=B)
+    assert cal.method == "geometric" and cal.length == geo.length
+    assert any("steeper than the kinematics" in n for n in cal.notes)
+
+
+def test_interval_longer_than_the_model_gives_is_not_sized():
+    from bearingdx.sizing import CalibrationCurve
+
+    Lg = np.array([1.0, 2.0, 4.0, 6.0]) * 1e-3
+    curve = CalibrationCurve(Lg, np.array([_bridged_dt(v) for v in Lg]), "x")
+    geo = _geo_for(9e-3)
+    cal = size_calibrated(geo, curve, _FS_C, dt_scatter=20e-6, n_replicates=3, bearing=B)
+    assert not cal.resolvable and cal.length is None
+    assert any("does not explain" in n for n in cal.notes)
+    # just past the top point, within 3 x the replicate scatter: the geometric size is kept
+    geo2 = size_from_interval(_bridged_dt(6e-3) + 30e-6, bearing=B, fs=_FS_C, rpm=_RPM_C,
+                              regime="bridged", dt_stderr=1e-6)
+    cal2 = size_calibrated(geo2, curve, _FS_C, dt_scatter=20e-6, n_replicates=3, bearing=B)
+    assert cal2.method == "geometric" and cal2.resolvable
+
+
+def test_calibration_floor_points_near_the_measured_dt_make_it_ambiguous():
+    # a rising piece gives a clean local solution at 1.2 mm, but the simulated 0.3 and 0.6 mm
+    # runs (a detector floor, non-monotone) gave the measured dt too, within its 2 sigma:
+    # sizes from 0.3 to 1.2 mm explain the record equally well
+    from bearingdx.sizing import CalibrationCurve
+
+    dt = _bridged_dt(1.2e-3)
+    Lg = np.array([0.3, 0.6, 1.0, 1.5, 3.0]) * 1e-3
+    d = np.array([dt + 5e-6, dt - 5e-6] + [_bridged_dt(v) for v in Lg[2:]])
+    curve = CalibrationCurve(Lg, d, "x")
+    geo = size_from_interval(dt, bearing=B, fs=_FS_C, rpm=_RPM_C, regime="bridged",
+                             dt_stderr=5e-6)
+    cal = size_calibrated(geo, curve, _FS_C, bearing=B)
+    assert not cal.resolvable
+    assert any("all give intervals within 2 sigma" in n for n in cal.notes)
+    # the same piece without the floor points sizes it
+    ok = CalibrationCurve(Lg[2:], d[2:], "x")
+    cal2 = size_calibrated(geo, ok, _FS_C, bearing=B)
+    assert cal2.resolvable and cal2.length == pytest.approx(1.2e-3, rel=5e-3)
