@@ -58,7 +58,13 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
         x = perturb(x, fs, kind, shaft_hz=rpm / 60, seed=case["seed"])
     ctx = DetectionContext.create(b, rpm, spall_depth=depth)
     det = get_detector("robust")
-    out = dict(case, true_regime=sim.events.regime)
+    ev = sim.events
+    # kinematic ground truth of the interval the detector should read: entry at the leading
+    # edge to the exit impulse (re-contact when the ball loses contact, else the kink)
+    t_exit_true = ev.t_recontact if ev.t_recontact is not None else ev.t_exit
+    iv = t_exit_true - ev.t_entry
+    iv = np.where(np.isfinite(iv), iv, ev.t_exit - ev.t_entry)
+    out = dict(case, true_regime=ev.regime, true_dt_s=float(np.median(iv)))
     t0 = time.perf_counter()
     try:
         hits = det.detect(x, fs, ctx)
@@ -69,6 +75,14 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
     bpfo = 1 / period if period and math.isfinite(period) else None
     geo = size_detections(hits, bearing=b, fs=fs, rpm=rpm, measured_bpfo_hz=bpfo, depth=depth,
                           radial_load=case.get("load_n", 500.0))
+    reason = (hits.extra.get("entry_rejected_reason")
+              or hits.extra.get("exit_rejected_reason") or None)
+    out.update(dt_std_s=hits.dt_std, dt_stderr_s=hits.dt_standard_error,
+               n_dt=int(np.isfinite(hits.dt).sum()),
+               split_half_dt_s=list(hits.extra.get("split_half_dt_s", (None, None))),
+               not_sized_reason=reason, entry_band=list(hits.parameters["entry_band"]),
+               exit_band=list(hits.parameters["exit_band"]),
+               exit_timing_band=list(hits.parameters["exit_timing_band"]))
     out.update(dt_s=hits.dt_best, geo_mm=geo.length and geo.length * 1e3,
                regime=geo.regime, resolvable=geo.resolvable,
                geo_err_pct=(geo.length / L - 1) * 100 if geo.length else None)
@@ -103,7 +117,8 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
         out.update(cal_mm=cal.length * 1e3 if cal.length else None, cal_method=cal.method,
                    cal_regime=cal.regime,
                    cal_unc_mm=cal.uncertainty * 1e3 if cal.uncertainty else None,
-                   cal_err_pct=(cal.length / L - 1) * 100 if cal.length else None)
+                   cal_err_pct=(cal.length / L - 1) * 100 if cal.length else None,
+                   cal_notes=[n for n in cal.notes if "calibrat" in n or "not sized" in n])
     out["wall_s"] = time.perf_counter() - t0
     return out
 

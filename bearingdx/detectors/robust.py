@@ -440,6 +440,91 @@ def split_half_entry(win: np.ndarray, base_mask: np.ndarray, tau: np.ndarray, ho
     return out[0], out[1]
 
 
+def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
+                  base_mask: np.ndarray, period: float, bandwidth: float, p: dict,
+                  rise: float, smooth_kernel: np.ndarray | None, lobe_span: float,
+                  window: tuple[float, float]) -> tuple[float, float]:
+    """Entry-exit interval (s) measured on the averages of the odd and of the even passes
+    separately, each with the full record's rules: the exit onset in the timing band
+    (windows ``win_t``, :func:`exit_onset` within the full record's search ``window``,
+    periods, relative to its exit at tau = 0) and the entry as the first significant rise of the
+    entry band (windows ``win_e``, :func:`entry_onset`, on the beat-smoothed average,
+    timed on the unsmoothed one). NaN for a half where either event is not found."""
+    out = []
+    for sl in (slice(0, None, 2), slice(1, None, 2)):
+        if win_e[sl].shape[0] < 2:
+            return math.nan, math.nan
+        pw_t = power_profile(win_t[sl], base_mask, p["average"])
+        got = exit_onset(pw_t, tau, base_mask, period, bandwidth, p["threshold"],
+                         window=window, lobe_span=lobe_span)
+        avg = power_profile(win_e[sl], base_mask, p["average"])
+        raw = avg
+        if smooth_kernel is not None:
+            avg = np.convolve(avg, smooth_kernel, mode="same")
+        w_pre = p["max_dt_fraction"] * period
+        tau_a, _ = entry_onset(avg, tau, p["threshold"], rise, base_stop=-w_pre,
+                               search_start=-w_pre)
+        if smooth_kernel is not None and math.isfinite(tau_a):
+            tau_r, _ = entry_onset(raw, tau, p["threshold"], rise, base_stop=-w_pre,
+                                   search_start=tau_a - 0.5 * lobe_span - rise)
+            if math.isfinite(tau_r) and abs(tau_r - tau_a) <= lobe_span + rise:
+                tau_a = tau_r
+        out.append(got[0] - tau_a if got is not None and math.isfinite(tau_a) else math.nan)
+    return out[0], out[1]
+
+
+#: Significance (in standard errors of their difference) beyond which the odd- and
+#: even-pass intervals disagree (3 sigma: a two-sided false alarm of ~0.3 % for Gaussian
+#: pass-to-pass noise).
+HALVES_Z = 3.0
+#: A halves disagreement smaller than this fraction of the interval is within the accuracy
+#: the sizing aims at (10 %, the issue's largest acceptable error) and is not acted on.
+HALVES_TOLERANCE = 0.1
+#: Halves further apart than this fraction of the interval (the +-25 % a 1-sigma of half
+#: their difference then means; sizing's MAX_RELATIVE_UNCERTAINTY) leave the interval
+#: unmeasured: one half saw another event (a lobe one beat away, or another rise).
+HALVES_REFUSE = 0.5
+
+
+def halves_gate(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray
+                ) -> tuple[str, float]:
+    """Whether the odd- and even-pass intervals ``half_dt`` (s, :func:`split_half_dt`)
+    confirm the record's ``dt`` (s). Their difference has a standard error of
+    2 s / sqrt(n) (s the per-pass scatter of the ``per_pass`` intervals, n of them; each half
+    is a mean over n / 2). A difference beyond ``HALVES_Z`` of that *and* beyond
+    ``HALVES_TOLERANCE`` dt is a real ambiguity: half of it becomes the interval's
+    standard error; beyond ``HALVES_REFUSE`` dt the interval is refused. Returns (reason,
+    ''= accepted; ambiguity in s, 0 when the halves agree or cannot be compared)."""
+    a, b = half_dt
+    if not (math.isfinite(a) and math.isfinite(b)) or per_pass.size < 4:
+        return "", 0.0
+    diff = abs(a - b)
+    se = 2.0 * float(np.std(per_pass, ddof=1)) / math.sqrt(per_pass.size)
+    if diff <= HALVES_Z * se or diff <= HALVES_TOLERANCE * dt:
+        return "", 0.0
+    if diff > HALVES_REFUSE * dt:
+        return (f"the odd and the even passes give entry-exit intervals of {a * 1e3:.3g} and "
+                f"{b * 1e3:.3g} ms ({diff / max(se, 1e-300):.0f} standard errors apart, more "
+                f"than {HALVES_REFUSE:.0%} of the interval): the two halves of the record "
+                "time different events (a lobe of the exit's ringing, or another rise), so "
+                "the interval is not measured; the double impact is not resolved"), 0.0
+    return "", 0.5 * diff
+
+
+def entry_resolution_gate(dt: float, band_e: tuple[float, float]) -> str:
+    """'' when an entry ``dt`` (s) before the exit can be told from the exit in the entry
+    band ``band_e`` (Hz): a zero-phase band-limited envelope of width B smears an impulse
+    over ~1 / B either side (its main lobe), so a rise closer than 1 / B before the exit can
+    be the exit impact's own smear in that band, not an entry."""
+    res = 1.0 / (band_e[1] - band_e[0])
+    if dt >= res:
+        return ""
+    return (f"the entry candidate {dt * 1e3:.3g} ms before the exits is closer than the entry "
+            f"band's resolution 1/B = {res * 1e3:.3g} ms ({band_e[0]:.0f}-{band_e[1]:.0f} Hz: "
+            "its envelope smears the exit impact over that much): the double impact is not "
+            "resolved")
+
+
 def entry_gate(dt: float, impulse: float, impulse_band: tuple[float, float],
                halves: tuple[float, float]) -> str:
     """Why a candidate entry ``dt`` (s) before the exits is not one ('' when it is).
@@ -597,6 +682,8 @@ class RobustDetector(DetectorBase):
         # slow unloading hump and whose narrowness smears the onset over ~1/bandwidth
         cands = timing_bands(band_x, _entry_low(fs, context), fs)
         best = None
+        win_t: np.ndarray | None = None  # the timing band's aligned power windows
+        win_w = (-0.03, 0.06)  # and the exit search window there (periods)
         for cb in cands:
             env_c = np.abs(analytic_band(x, fs, *cb))
             win_c, _ = aligned_windows(env_c**2, fs, t_exit, tau)
@@ -605,6 +692,7 @@ class RobustDetector(DetectorBase):
                              lobe_span=float(smooth or 0.0))
             if got is not None and (best is None or got[1] < best[1]):
                 best = (got[0], got[1], cb)
+                win_t, win_w = win_c, (-0.03, 0.06)
         if best is None:
             tau_c = 0.0
             warnings.append("no band shows a clear exit onset: the exits are the exit band's "
@@ -627,10 +715,10 @@ class RobustDetector(DetectorBase):
             # the burst located on the (beat-merged) profile, its rise timed on the
             # unsmoothed one: a boxcar moves a rise earlier by up to half its length
             j_pk = lo_w + int(np.argmax(pw_i[lo_w:hi_w + 1]))
-            half = (ker.size if ker is not None else 2) * step / T
+            half = max(ker.size if ker is not None else 0, 4) * step / T
+            win_wi = (tau[j_pk] / T - half, tau[j_pk] / T + 0.5 * half)
             got_i = exit_onset(pw_i_raw, tau, tau <= -w_pre, T, band_i[1] - band_i[0],
-                               p["threshold"],
-                               window=(tau[j_pk] / T - half, tau[j_pk] / T + 0.5 * half),
+                               p["threshold"], window=win_wi,
                                lobe_span=float(smooth or 0.0))
             tau_i = got_i[0] if got_i is not None else tau_c
             if tau_i - tau_c > 3.0 / fs:
@@ -639,6 +727,7 @@ class RobustDetector(DetectorBase):
                                 f"{band_t[0]:.0f}-{band_t[1]:.0f} Hz (that burst starts with "
                                 "the unloading, not at the impact)")
                 tau_c, band_t = tau_i, band_i
+                win_t, win_w = win_i, win_wi
         t_exit = t_exit + tau_c
         tau = tau - tau_c
         rise = 2.0 / (band_e[1] - band_e[0])
@@ -671,6 +760,14 @@ class RobustDetector(DetectorBase):
             halves = split_half_entry(win_e[keep], tau <= -w_pre, tau, p["average"],
                                       tau_a, rise, ker)
             rejected = entry_gate(dt_avg, ratio_i, band_i, halves)
+            if not rejected:
+                rejected = entry_resolution_gate(dt_avg, band_e)
+        half_dt = (math.nan, math.nan)
+        if not rejected and win_t is not None:
+            # (3) the interval itself, entry and exit, on independent halves of the passes
+            half_dt = split_half_dt(win_e[keep], win_t[keep], tau, tau <= -w_pre, T,
+                                    band_t[1] - band_t[0], p, rise, ker, float(smooth or 0.0),
+                                    (win_w[0] - tau_c / T, win_w[1] - tau_c / T))
         if rejected:
             warnings.append(rejected)
             dt_avg = math.nan
@@ -695,6 +792,26 @@ class RobustDetector(DetectorBase):
                 bad = ok & (np.abs(d - med) > max(5 * mad, 2.0 / fs))
                 t_entry[bad] = np.nan
                 conf[bad] = 0.0
+        exit_rejected = ""
+        dt_se = None
+        if not rejected:
+            d = t_exit - t_entry
+            exit_rejected, amb = halves_gate(dt_avg, half_dt, d[np.isfinite(d)])
+            if exit_rejected:
+                warnings.append(exit_rejected)
+                dt_avg = math.nan
+                t_entry[:] = np.nan
+                conf[:] = 0.0
+            elif amb > 0:
+                n_ok = int(np.isfinite(d).sum())
+                own = float(np.std(d[np.isfinite(d)], ddof=1)) / math.sqrt(n_ok) if n_ok > 1 \
+                    else 0.0
+                dt_se = max(own, amb)
+                warnings.append(
+                    f"the odd and even passes give intervals {half_dt[0] * 1e3:.4g} and "
+                    f"{half_dt[1] * 1e3:.4g} ms, further apart than their scatter allows: "
+                    f"the events are not pinned to better than +-{amb * 1e3:.2g} ms, which "
+                    "is the interval's standard error here")
         if t_exit.size < 10:
             warnings.append(f"only {t_exit.size} ball passes: the spread is poorly known")
         period = measured_period(t_exit, T)
@@ -702,13 +819,14 @@ class RobustDetector(DetectorBase):
         params.update(exit_band=band_x, entry_band=band_e, exit_timing_band=band_t,
                       smooth=float(smooth or 0.0))
         return Detections(
-            self.name, t_entry, t_exit, conf, dt_estimate=dt_avg,
+            self.name, t_entry, t_exit, conf, dt_estimate=dt_avg, dt_stderr=dt_se,
             parameters=params, warnings=tuple(warnings),
             extra={"tau_s": tau, "average_entry": avg_e, "average_exit": avg_x,
                    "entry_strength": strength, "exit_snr": snr_x, "period_s": period,
                    "exit_band_hz": band_x, "entry_band_hz": band_e,
                    "entry_resolved": not rejected, "entry_rejected_reason": rejected,
+                   "exit_rejected_reason": exit_rejected,
                    "impulse_check_band_hz": band_i, "impulse_ratio": ratio_i,
                    "average_impulse": pw_i,
-                   "split_half_entry_sigma": halves},
+                   "split_half_entry_sigma": halves, "split_half_dt_s": half_dt},
         )
