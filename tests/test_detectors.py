@@ -307,3 +307,67 @@ def test_robust_entry_exit_times_on_model_records(length, rpm, fs, snr, slip, de
     assert abs(np.median(e_a)) < 0.15e-3
     dt_true = float(np.median(t_rc - ev.t_entry))
     assert det.dt_best == pytest.approx(dt_true, rel=0.08)
+
+
+# --- consistency gates of the robust detector --------------------------------------------
+
+def test_halves_gate_follows_the_standard_error_of_the_halves_difference():
+    from bearingdx.detectors.robust import halves_gate
+
+    rng = np.random.default_rng(3)
+    per_pass = rng.normal(1e-3, 20e-6, 64)  # se of the halves' difference: 2 s / sqrt(n) = 5 us
+    se = 2 * np.std(per_pass, ddof=1) / math.sqrt(per_pass.size)
+    assert halves_gate(1e-3, (1e-3, 1e-3 + 2 * se), per_pass) == ("", 0.0)   # within 3 se
+    # significant, but within 10 % of the interval: not acted on
+    assert halves_gate(1e-3, (1e-3, 1.08e-3), per_pass) == ("", 0.0)
+    # significant and beyond 10 %: half the difference is the interval's standard error
+    why, amb = halves_gate(1e-3, (1e-3, 1.3e-3), per_pass)
+    assert why == "" and amb == pytest.approx(0.15e-3)
+    # the halves more than 50 % of the interval apart: not measured
+    why, amb = halves_gate(1e-3, (1e-3, 1.6e-3), per_pass)
+    assert "not resolved" in why and amb == 0.0
+    # a half without a measurement cannot confirm or contradict
+    assert halves_gate(1e-3, (1e-3, math.nan), per_pass) == ("", 0.0)
+
+
+def test_robust_refuses_a_record_whose_halves_time_different_events():
+    # every other pass has its entry 0.9 ms earlier (e.g. a lobe of ringing taken for the event
+    # on half the passes): odd and even passes give 0.6 and 1.5 ms, 0.9 ms apart, more than
+    # half of either interval, so the record's interval is not measured
+    fs, rpm = 48000, 1200
+    ctx = _ctx(rpm, fs)
+    T = ctx.fault_period
+    a = double_impact_signal(fs, 1.5, T, 0.6e-3, snr_db=25, seed=1, t0=0.01)
+    b = double_impact_signal(fs, 1.5, T, 1.5e-3, snr_db=25, seed=2, t0=0.01)
+    t = np.arange(a.signal.size) / fs
+    k = np.floor((t - a.t_exit[0] + 0.5 * T) / T).astype(int)  # pass index of each sample
+    x = np.where(k % 2 == 0, a.signal, b.signal)
+    hits = get_detector("robust").detect(x, fs, ctx)
+    h0, h1 = hits.extra["split_half_dt_s"]
+    assert sorted([h0, h1]) == [pytest.approx(0.6e-3, abs=0.05e-3),
+                                pytest.approx(1.5e-3, abs=0.05e-3)]
+    assert math.isnan(hits.dt_best)
+    assert "odd and the even passes" in hits.extra["exit_rejected_reason"]
+    s = size_detections(hits, bearing=BEARING, fs=fs, rpm=rpm)
+    assert not s.resolvable and s.length is None
+    # either record alone is measured, and its halves agree
+    for rec, dt in ((a, 0.6e-3), (b, 1.5e-3)):
+        h = get_detector("robust").detect(rec.signal, fs, ctx)
+        assert h.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+        assert not h.extra["exit_rejected_reason"]
+        assert abs(h.extra["split_half_dt_s"][0] - h.extra["split_half_dt_s"][1]) < 0.1 * dt
+
+
+def test_robust_entry_closer_than_the_entry_band_resolves_is_refused():
+    # in a 2 kHz wide entry band the envelope smears an impulse over 1/B = 0.5 ms: an entry
+    # 0.2 ms before the exit cannot be told from the exit there (its rise is read ~0.34 ms
+    # before it); in the default (wide) entry band the same record is measured
+    fs, rpm, dt = 48000, 1200, 0.2e-3
+    ctx = _ctx(rpm, fs)
+    rec = double_impact_signal(fs, 1.0, ctx.fault_period, dt, snr_db=25, seed=4)
+    wide = get_detector("robust").detect(rec.signal, fs, ctx)
+    assert wide.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+    assert 1 / (wide.parameters["entry_band"][1] - wide.parameters["entry_band"][0]) < dt
+    narrow = get_detector("robust", entry_band=(1000.0, 3000.0)).detect(rec.signal, fs, ctx)
+    assert math.isnan(narrow.dt_best)
+    assert "resolution 1/B = 0.5 ms" in narrow.extra["entry_rejected_reason"]
