@@ -174,8 +174,8 @@ def timing_bands(band_x: tuple[float, float], low: float, fs: float
 
 def exit_onset(pw: np.ndarray, tau: np.ndarray, base: np.ndarray, period: float,
                bandwidth: float, threshold: float = 0.5,
-               window: tuple[float, float] = (-0.03, 0.06), lobe_span: float = 0.0
-               ) -> tuple[float, float] | None:
+               window: tuple[float, float] = (-0.03, 0.06), lobe_span: float = 0.0,
+               first_lobe: bool = False) -> tuple[float, float] | None:
     """Onset (s, relative to the alignment) of the exit impact in a floor-removed averaged
     power profile ``pw`` and its timing uncertainty (s).
 
@@ -212,6 +212,9 @@ def exit_onset(pw: np.ndarray, tau: np.ndarray, base: np.ndarray, period: float,
         jumps = [amp[k] - amp[max(0, k - 3 * nb // 2):max(1, k - nb // 2)].max()
                  for k in lobes]
         jp = lobes[int(np.argmax(jumps))]
+    elif first_lobe:
+        jp = first_lobe_of_burst(np.sqrt(np.maximum(pw, 0.0)), jp,
+                                 max(2, int(0.05 * period / step)))
     jm0 = max(0, jp - max(2, int(0.05 * period / step)))
     jm = jm0 + int(np.argmin(pw[jm0:jp + 1]))
     if jp - jm < 1:
@@ -226,6 +229,29 @@ def exit_onset(pw: np.ndarray, tau: np.ndarray, base: np.ndarray, period: float,
         return None
     unc = math.hypot(max(sig, 1e-300) / slope, 1.0 / bandwidth)
     return float(np.interp(ix, np.arange(tau.size), tau)), unc
+
+
+def first_lobe_of_burst(amp: np.ndarray, jp: int, span: int) -> int:
+    """Index of the first lobe of the burst whose largest lobe is at ``jp`` in an amplitude
+    profile ``amp``: walking back at most ``span`` samples at a time, a preceding local
+    maximum reaching half the largest lobe and followed by a dip below half its own height
+    is an earlier lobe of the same response (modes that beat or ring up after the impact
+    put their largest lobe after its first one); the walk repeats from it. An impact starts
+    its response in every band at once, so its onset is the first lobe's, not the
+    largest's."""
+    from scipy.signal import find_peaks
+
+    top = amp[jp]
+    while True:
+        lo = max(0, jp - span)
+        if jp - lo < 3:
+            return jp
+        pk, _ = find_peaks(amp[lo:jp])
+        prev = [lo + int(k) for k in pk
+                if amp[lo + k] >= 0.5 * top and amp[lo + k:jp].min() < 0.5 * amp[lo + k]]
+        if not prev:
+            return jp
+        jp = prev[-1]
 
 
 def unwrap_lobes(env: np.ndarray, fs: float, t_exit: np.ndarray, beat: float,
@@ -443,7 +469,8 @@ def split_half_entry(win: np.ndarray, base_mask: np.ndarray, tau: np.ndarray, ho
 def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
                   base_mask: np.ndarray, period: float, bandwidth: float, p: dict,
                   rise: float, smooth_kernel: np.ndarray | None, lobe_span: float,
-                  window: tuple[float, float]) -> tuple[float, float]:
+                  window: tuple[float, float], first_lobe: bool = False
+                  ) -> tuple[float, float]:
     """Entry-exit interval (s) measured on the averages of the odd and of the even passes
     separately, each with the full record's rules: the exit onset in the timing band
     (windows ``win_t``, :func:`exit_onset` within the full record's search ``window``,
@@ -456,7 +483,7 @@ def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
             return math.nan, math.nan
         pw_t = power_profile(win_t[sl], base_mask, p["average"])
         got = exit_onset(pw_t, tau, base_mask, period, bandwidth, p["threshold"],
-                         window=window, lobe_span=lobe_span)
+                         window=window, lobe_span=lobe_span, first_lobe=first_lobe)
         avg = power_profile(win_e[sl], base_mask, p["average"])
         raw = avg
         if smooth_kernel is not None:
@@ -728,6 +755,16 @@ class RobustDetector(DetectorBase):
                                 "the unloading, not at the impact)")
                 tau_c, band_t = tau_i, band_i
                 win_t, win_w = win_i, win_wi
+        # modes that beat or ring up after the impact can put the largest lobe of the exit's
+        # response after its first one: the first lobe of the burst (first_lobe_of_burst) is
+        # the candidate onset, checked against the entry below
+        first = None
+        if win_t is not None and not smooth:
+            pw_b = power_profile(win_t[keep], tau <= -w_pre, p["average"])
+            got_f = exit_onset(pw_b, tau, tau <= -w_pre, T, band_t[1] - band_t[0],
+                               p["threshold"], window=win_w, first_lobe=True)
+            if got_f is not None and got_f[0] < tau_c - 3.0 / fs:
+                first = got_f[0]
         t_exit = t_exit + tau_c
         tau = tau - tau_c
         rise = 2.0 / (band_e[1] - band_e[0])
@@ -741,6 +778,21 @@ class RobustDetector(DetectorBase):
                                    search_start=tau_a - 0.5 * (smooth or 0.0) - rise)
             if math.isfinite(tau_r) and abs(tau_r - tau_a) <= (smooth or 0.0) + rise:
                 tau_a = tau_r
+        moved_first = False
+        if first is not None and math.isfinite(tau_a) and first - tau_c > tau_a + rise:
+            # the earlier lobe starts more than the entry's own rise time (2 / B of the
+            # entry band) after the entry: it is not the entry's lobe but the first lobe of
+            # the exit's response, whose onset is the impact
+            shift = first - tau_c
+            warnings.append(f"exit onset moved {-shift * 1e3:.3g} ms earlier, to the first lobe "
+                            "of the exit's response (its largest lobe comes later: modes "
+                            "ringing up after the impact)")
+            t_exit = t_exit + shift
+            tau = tau - shift
+            tau_a = tau_a - shift
+            win_w = (win_w[0] - shift / T, win_w[1] - shift / T)
+            tau_c = first
+            moved_first = True
         t_entry = np.full(t_exit.size, np.nan)
         conf = np.zeros(t_exit.size)
         dt_avg = -tau_a if math.isfinite(tau_a) else math.nan
@@ -767,7 +819,7 @@ class RobustDetector(DetectorBase):
             # (3) the interval itself, entry and exit, on independent halves of the passes
             half_dt = split_half_dt(win_e[keep], win_t[keep], tau, tau <= -w_pre, T,
                                     band_t[1] - band_t[0], p, rise, ker, float(smooth or 0.0),
-                                    (win_w[0] - tau_c / T, win_w[1] - tau_c / T))
+                                    (win_w[0] - tau_c / T, win_w[1] - tau_c / T), moved_first)
         if rejected:
             warnings.append(rejected)
             dt_avg = math.nan
