@@ -371,3 +371,40 @@ def test_robust_entry_closer_than_the_entry_band_resolves_is_refused():
     narrow = get_detector("robust", entry_band=(1000.0, 3000.0)).detect(rec.signal, fs, ctx)
     assert math.isnan(narrow.dt_best)
     assert "resolution 1/B = 0.5 ms" in narrow.extra["entry_rejected_reason"]
+
+
+def test_first_lobe_of_burst_walks_back_over_separate_lobes_only():
+    from bearingdx.detectors.robust import first_lobe_of_burst
+
+    t = np.arange(0.0, 3.0, 0.001)
+
+    def bump(c, h, w=0.05):
+        return h * np.exp(-0.5 * ((t - c) / w) ** 2)
+
+    main = int(np.argmin(np.abs(t - 2.0)))
+    # a lobe at 1.6 (0.7 of the main, a dip to ~0 between) and one before it at 1.0 (0.6):
+    # both are earlier lobes of the same burst when the walk may step 0.7 at a time
+    amp = bump(1.0, 0.6) + bump(1.6, 0.7) + bump(2.0, 1.0)
+    assert t[first_lobe_of_burst(amp, main, 700)] == pytest.approx(1.0, abs=0.002)
+    # each step is limited to the span: 1.0 is out of reach from 1.6 with 0.5
+    assert t[first_lobe_of_burst(amp, main, 500)] == pytest.approx(1.6, abs=0.002)
+    # a lower lobe (below half of the main) is not part of it; a shoulder without a dip
+    # is not a separate lobe
+    assert first_lobe_of_burst(bump(1.6, 0.4) + bump(2.0, 1.0), main, 500) == main
+    assert first_lobe_of_burst(bump(1.9, 0.8, 0.08) + bump(2.0, 1.0, 0.08), main, 500) == main
+
+
+def test_robust_times_the_first_lobe_when_a_later_lobe_is_larger():
+    # the exit resonance rings again 0.4 ms after the impact, 1.6 x stronger (e.g. a mode that
+    # rings up): the impact is the first lobe, so dt is the true interval, not dt + 0.4 ms
+    fs, rpm, dt, lag = 48000, 1200, 1.5e-3, 0.4e-3
+    ctx = _ctx(rpm, fs)
+    T = ctx.fault_period
+    a = double_impact_signal(fs, 1.5, T, dt, snr_db=None, seed=1, t0=0.01)
+    b = double_impact_signal(fs, 1.5, T, dt, snr_db=None, seed=1, t0=0.01 + lag,
+                             entry_amp=0.0, exit_amp=1.6)
+    x = a.signal + b.signal
+    x = x + np.random.default_rng(5).normal(0.0, 0.05 * np.std(x), x.size)
+    hits = get_detector("robust").detect(x, fs, ctx)
+    assert hits.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+    assert any("first lobe" in w for w in hits.warnings)
