@@ -217,6 +217,27 @@ def fault_markers(ff: Any, fmax: float, n: int = 4) -> list[dict[str, Any]]:
     return out
 
 
+def spall_verdict(sp: dict[str, Any]) -> str:
+    """One line for a spall result (``SpallSize.to_dict()``): the length with its uncertainty,
+    or why there is none - a refusal's own reason ("not sized: ...") before the generic
+    "below resolution", so that an ambiguous record is not read as a small spall - with the
+    smallest length the record could resolve."""
+    if sp.get("resolvable") and sp.get("length_mm") is not None:
+        u = sp.get("uncertainty_mm")
+        return (f"L = {sp['length_mm']:.3f}" + (f" +- {u:.3f}" if u is not None else "")
+                + f" mm ({sp.get('method')}, {sp.get('regime')} regime)")
+    bound = sp.get("min_resolvable_mm")
+    where = (f"smallest resolvable here ~{bound:.2f} mm, {sp.get('regime')} regime"
+             if bound is not None else "")
+    why = next((n[len("not sized:"):].strip() for n in sp.get("notes", [])
+                if n.startswith("not sized:")), None)
+    if why:
+        return f"not sized: {why}" + (f" ({where})" if where else "")
+    if where:
+        return f"below resolution ({where})"
+    return "not sized (" + "; ".join(sp.get("notes", [])) + ")"
+
+
 def render_report(result: Any) -> str:
     """The HTML text of the report of an :class:`~bearingdx.analysis.AnalysisResult`."""
     d = result.to_dict()
@@ -229,14 +250,7 @@ def render_report(result: Any) -> str:
              f"<style>{CSS}</style></head><body>"]
     parts.append(f"<h1>bearingdx analysis: {_esc(d['file'] or '(in-memory signal)')}</h1>")
     sp = d["spall"]
-    if sp.get("resolvable"):
-        headline = (f"Spall length {sp['length_mm']:.3f} &plusmn; {sp['uncertainty_mm']:.3f} mm "
-                    f"({_esc(sp['method'])}, {_esc(sp['regime'])} regime)")
-    elif sp.get("min_resolvable_mm") is not None:
-        headline = (f"Spall size below resolution: the smallest resolvable here is about "
-                    f"{sp['min_resolvable_mm']:.2f} mm ({_esc(sp['regime'])} regime)")
-    else:
-        headline = "Spall not sized"
+    headline = _esc("Spall: " + spall_verdict(sp)).replace("+-", "&plusmn;")
     dg = d["diagnosis"]
     parts.append(f"<p class='big'>Diagnosis: {_esc(dg['fault'])} (confidence "
                  f"{dg['confidence']:.2f}). {headline}</p>")

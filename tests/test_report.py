@@ -61,3 +61,22 @@ def test_report_of_an_unsized_record():
     r = analyze(x, fs=12000.0, rpm=1500.0, bearing="cwru-de-6205")
     text = render_report(r)
     assert "not sized" in text.lower() or "below resolution" in text.lower()
+
+
+def test_spall_verdict_says_why_before_below_resolution():
+    from bearingdx.report import spall_verdict
+
+    sized = {"resolvable": True, "length_mm": 2.0551, "uncertainty_mm": 0.1004,
+             "method": "model-calibrated", "regime": "contact-loss", "notes": []}
+    assert spall_verdict(sized) == "L = 2.055 +- 0.100 mm (model-calibrated, contact-loss regime)"
+    small = {"resolvable": False, "length_mm": None, "min_resolvable_mm": 0.7712,
+             "regime": "contact-loss", "notes": ["entry-exit interval 0.1 ms is below 3 samples"]}
+    assert spall_verdict(small) == ("below resolution (smallest resolvable here ~0.77 mm, "
+                                    "contact-loss regime)")
+    # a refusal (ambiguous record) is not presented as a small spall
+    refused = dict(small, notes=["no separate entry event was found",
+                                 "not sized: the odd and even passes time different exits"])
+    v = spall_verdict(refused)
+    assert v.startswith("not sized: the odd and even passes time different exits")
+    assert "below resolution" not in v and "~0.77 mm" in v
+    assert spall_verdict({"resolvable": False, "notes": ["no fault"]}) == "not sized (no fault)"

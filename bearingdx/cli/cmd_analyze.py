@@ -95,6 +95,7 @@ def print_summary(d: dict) -> None:
     """The human-readable result of :func:`bearingdx.analysis.analyze` (its ``to_dict()``):
     diagnosis, fault frequencies, impacts and spall size with units on stdout, warnings on
     stderr. Shared by ``analyze`` and the headless ``demo``."""
+    from ..report import spall_verdict
     from .output import message
 
     dg, sp, im = d["diagnosis"], d["spall"], d["impacts"]
@@ -111,13 +112,6 @@ def print_summary(d: dict) -> None:
         print(f"impacts ({im['detector']}): {im['n_passes']} passes, dt = "
               + (f"{dtm * 1e3:.4f} ms" if dtm else "n/a")
               + (f" (pass spread {im['dt_std_s'] * 1e3:.4f} ms)" if im.get("dt_std_s") else ""))
-    if sp.get("resolvable"):
-        print(f"spall: {sp['length_mm']:.3f} +- {sp['uncertainty_mm']:.3f} mm "
-              f"({sp['method']}, {sp['regime']} regime)")
-    elif sp.get("min_resolvable_mm") is not None:
-        print(f"spall: below resolution (smallest resolvable here ~{sp['min_resolvable_mm']:.2f}"
-              f" mm, {sp['regime']} regime)")
-    else:
-        print("spall: not sized (" + "; ".join(sp.get("notes", [])) + ")")
+    print("spall: " + spall_verdict(sp))
     for w in d.get("warnings", []):
         message(f"warning: {w}")

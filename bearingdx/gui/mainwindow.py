@@ -22,6 +22,7 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from .. import session as sessmod
 from ..errors import BearingdxError
 from ..kinematics import fault_frequencies
+from ..report import spall_verdict
 from ..session import Parameters, Processing, Session
 from ..signal import Signal
 from . import backend
@@ -790,11 +791,8 @@ class MainWindow(QtWidgets.QMainWindow):
                     err = str(exc)
         self.results_panel.set_sizing(result, err)
         if result is not None:
-            L, u = result.get("length_mm"), result.get("uncertainty_mm")
-            self.live_result.setText(
-                ("below resolution" if (result.get("resolvable") is False or L is None)
-                 else f"L = {L:.3f} +- {u or 0:.3f} mm ({result.get('regime')})")
-                + f"\ninterval: {result.get('interval_source', '')}")
+            self.live_result.setText(spall_verdict(result)
+                                     + f"\ninterval: {result.get('interval_source', '')}")
         else:
             dts = np.asarray([c - a for a, c in picks]) if picks else np.empty(0)
             self.live_result.setText(

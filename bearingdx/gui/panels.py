@@ -11,6 +11,7 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from ..bearings import bearing_from_dict, catalog, save_user_bearing
 from ..errors import BearingdxError
 from ..lubricant import LUBRICANTS
+from ..report import spall_verdict
 from ..session import Parameters
 from .backend import DetectorInfo, ParamSpec
 
@@ -632,14 +633,7 @@ class ResultsPanel(QtWidgets.QWidget):
             self.size.setText("no result yet" if error is None else "no size")
             self.details.setText(error or "")
             return
-        L, u = r.get("length_mm"), r.get("uncertainty_mm")
-        if r.get("resolvable") is False or L is None:
-            bound = r.get("min_resolvable_mm")
-            self.size.setText("below resolution" + (f" (< {bound:.3g} mm resolvable)"
-                                                    if bound is not None else ""))
-        else:
-            self.size.setText(f"L = {L:.3f} +- {u:.3f} mm" if u is not None
-                              else f"L = {L:.3f} mm")
+        self.size.setText(spall_verdict(r))
         lines = [
             f"regime: {r.get('regime') or 'n/a'}; method: {r.get('method') or 'n/a'}; "
             f"cage speed from {r.get('cage_speed_from') or 'n/a'}",
