@@ -606,6 +606,11 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
        are simulated ``replicates`` times each, median dt: the inversion rests on points
        next to the solution, and one run that locked on another event does not move one.
     4. Step 2 again on all points.
+    5. When the kept points still do not bracket ``dt_measured`` (runs inside the bracket
+       failed or all lay on one side of it), step 3 runs once more on all points so far -
+       the bracket then reaches the nearest tried length whose run failed - and step 2
+       again. ``info["refined_mm"]`` lists the lengths of both rounds; the replicate
+       scatter is pooled over them.
 
     Returns the curve (every simulated length; NaN dt where a point was rejected or every
     run failed) and a dict of what was done (for the output).
@@ -617,14 +622,24 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     Lc, dc, _ = _replicated_points(measure, simulator, sorted(float(v) for v in lengths), depth,
                                 coarse_replicates, seed, detector, sub(0.0, 0.5), cancel)
     L_all, d_all = list(Lc), list(dc)
-    keep = monotone_subset(Lc, dc)
     info: dict[str, Any] = {"coarse_mm": (Lc * 1e3).tolist(),
                             "coarse_dt_s": [float(v) for v in dc],
                             "refined_mm": [], "replicates": int(max(1, replicates)),
                             "coarse_replicates": int(max(1, coarse_replicates)),
                             "replicate_dt_std_s": math.nan, "replicate_dof": 0}
-    Lk, dk = Lc[keep], dc[keep]
-    if n_refine > 0 and math.isfinite(dt_measured) and Lk.size >= 1:
+    for rnd in range(2):
+        if n_refine <= 0 or not math.isfinite(dt_measured):
+            break
+        La, da = np.array(L_all), np.array(d_all)
+        kept = monotone_subset(La, da)
+        if rnd > 0:
+            dcur = np.full(La.size, math.nan)
+            dcur[kept] = da[kept]
+            if CalibrationCurve(La, dcur, detector).chain_solutions(dt_measured):
+                break
+        Lk, dk = La[kept], da[kept]
+        if Lk.size < 1:
+            break
         # the bracket: the shortest kept length reaching the measured dt and the longest
         # kept length below it before that one (the kept points need not be monotone where
         # two of them compete)
@@ -632,20 +647,27 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
         hi = float(above.min()) if above.size else None
         below = Lk[(dk < dt_measured) & (Lk < (hi if hi is not None else np.inf))]
         lo = float(below.max()) if below.size else None
-        # beyond the kept points: search up to the next candidate whose run failed (a
+        # beyond the kept points: search up to the next tried length whose run failed (a
         # failed detection there says nothing about dt), else no bracket
-        if hi is None and lo is not None and np.any(Lc > lo):
-            hi = float(Lc[Lc > lo].min())
-        if lo is None and hi is not None and np.any(Lc < hi):
-            lo = float(Lc[Lc < hi].max())
-        if lo is not None and hi is not None:
-            new = np.linspace(lo, hi, n_refine + 2)[1:-1]
-            Lr, dr, runs = _replicated_points(measure, simulator, new, depth, replicates,
-                                              seed + 7919, detector, sub(0.5, 1.0), cancel)
-            L_all += list(Lr)
-            d_all += list(dr)
-            info["refined_mm"] = (Lr * 1e3).tolist()
-            info["replicate_dt_std_s"], info["replicate_dof"] = replicate_scatter(runs)
+        if hi is None and lo is not None and np.any(La > lo):
+            hi = float(La[La > lo].min())
+        if lo is None and hi is not None and np.any(La < hi):
+            lo = float(La[La < hi].max())
+        if lo is None or hi is None:
+            break
+        new = np.linspace(lo, hi, n_refine + 2)[1:-1]
+        Lr, dr, runs = _replicated_points(measure, simulator, new, depth, replicates,
+                                          seed + 7919 * (rnd + 1), detector,
+                                          sub(0.5 + 0.25 * rnd, 0.75 + 0.25 * rnd), cancel)
+        L_all += list(Lr)
+        d_all += list(dr)
+        info["refined_mm"] += (Lr * 1e3).tolist()
+        s_r, dof_r = replicate_scatter(runs)
+        if dof_r:  # pooled over both rounds
+            ss = (info["replicate_dt_std_s"] ** 2 * info["replicate_dof"]
+                  if info["replicate_dof"] else 0.0) + s_r**2 * dof_r
+            info["replicate_dof"] += dof_r
+            info["replicate_dt_std_s"] = math.sqrt(ss / info["replicate_dof"])
     La, da = np.array(L_all), np.array(d_all)
     keep = monotone_subset(La, da)
     dropped = sorted(set(range(La.size)) - set(keep.tolist()))

@@ -476,3 +476,33 @@ def test_calibration_floor_points_near_the_measured_dt_make_it_ambiguous():
     ok = CalibrationCurve(Lg[2:], d[2:], "x")
     cal2 = size_calibrated(geo, ok, _FS_C, bearing=B)
     assert cal2.resolvable and cal2.length == pytest.approx(1.2e-3, rel=5e-3)
+
+
+def test_robust_calibration_refines_again_when_the_first_bracket_misses():
+    # the detector refuses every simulated record shorter than 2.2 mm (its own checks), so the
+    # first refinement (between the failed 1.81 mm and the good 3.3 mm candidates) gives
+    # points all above the measured interval; a second round between the failed 2.18 mm and
+    # the good 2.55 mm runs brackets it. Reference: bridged kinematics, exact here.
+    from bearingdx.sizing import robust_calibration_curve
+
+    lengths = np.geomspace(0.3e-3, 6e-3, 6)
+
+    def simulator(length, depth, seed):
+        return np.array([length]), _FS_C
+
+    def measure(x, fs):
+        if x[0] < 2.2e-3:
+            raise ParameterError("refused")
+        return _bridged_dt(x[0])
+
+    true_L = 2.5e-3
+    dt = _bridged_dt(true_L)
+    curve, info = robust_calibration_curve(measure, simulator, lengths, None, dt, seed=3,
+                                           replicates=1)
+    r = info["refined_mm"]
+    assert len(r) == 6
+    assert r[:3] == pytest.approx(np.linspace(1.81, 3.30, 5)[1:-1], rel=2e-3)
+    assert all(2.18 < v < 2.55 for v in r[3:])
+    cal = size_calibrated(_geo_for(true_L), curve, _FS_C, bearing=B)
+    assert cal.method == "model-calibrated"
+    assert cal.length == pytest.approx(true_L, rel=1e-3)
