@@ -21,8 +21,16 @@ Method
    overrides it when it shows the impact clearly later (the earlier rise was the unloading).
 5. Entry instant: the first significant rise of the averaged entry envelope before the exit,
    found on the (beat-smoothed) average and timed at its half height on the unsmoothed one;
-   the step/impulse and split-half checks decide whether it is an entry at all. The same
-   picking on each pass, guided by the average, gives per-pass entry times.
+   the step/impulse and split-half checks decide whether it is an entry at all, and an
+   entry closer to the exit than the entry band's resolution 1/B is refused
+   (:func:`entry_resolution_gate`). When the exit's largest lobe comes after a first lobe
+   of the same burst that starts clearly after the entry, the exit onset is that first
+   lobe's (:func:`first_lobe_of_burst`). The same picking on each pass, guided by the
+   average, gives per-pass entry times.
+6. The interval is measured again on the odd and on the even passes
+   (:func:`split_half_dt`); a significant disagreement beyond 10 % of dt becomes the
+   interval's standard error, beyond 50 % the interval is refused
+   (:func:`halves_gate`, ``extra["exit_rejected_reason"]``).
 
 Timing errors against the model's kinematic ground truth (entry at the leading edge, exit at
 re-contact): docs/diagnosis.md, "Entry/exit detection and sizing".
