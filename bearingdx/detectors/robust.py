@@ -196,6 +196,8 @@ def exit_onset(pw: np.ndarray, tau: np.ndarray, base: np.ndarray, period: float,
     Uncertainty: the noise jitter of that crossing, sigma / slope (sigma the robust scatter
     of ``pw`` over the pre-entry samples ``base``, a boolean mask; the power slope at the
     crossing), combined with the band's onset resolution 1 / ``bandwidth``.
+    With ``first_lobe`` (and no beats) the impact is the first lobe of the burst whose
+    largest lobe is that peak (:func:`first_lobe_of_burst`).
     None when the peak is not 6 sigma clear or no rise is found."""
     from scipy.signal import find_peaks
 
