@@ -82,7 +82,8 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
                split_half_dt_s=list(hits.extra.get("split_half_dt_s", (None, None))),
                not_sized_reason=reason, entry_band=list(hits.parameters["entry_band"]),
                exit_band=list(hits.parameters["exit_band"]),
-               exit_timing_band=list(hits.parameters["exit_timing_band"]))
+               exit_timing_band=list(hits.parameters["exit_timing_band"]),
+               impulse_ratio=hits.extra.get("impulse_ratio"))
     out.update(dt_s=hits.dt_best, geo_mm=geo.length and geo.length * 1e3,
                regime=geo.regime, resolvable=geo.resolvable,
                geo_err_pct=(geo.length / L - 1) * 100 if geo.length else None)
