@@ -330,6 +330,34 @@ def test_halves_gate_follows_the_standard_error_of_the_halves_difference():
     assert halves_gate(1e-3, (1e-3, math.nan), per_pass) == ("", 0.0)
 
 
+def test_halves_consensus_overrides_a_full_average_neither_half_shows():
+    # the full average and the mean of the odd/even halves are the same estimate from the same
+    # passes: with a per-pass scatter s over n passes they differ by ~sqrt(2) s / sqrt(n)
+    from bearingdx.detectors.robust import halves_consensus
+
+    rng = np.random.default_rng(5)
+    per_pass = rng.normal(2.0e-3, 0.27e-3, 66)
+    s = np.std(per_pass, ddof=1)
+    se = math.sqrt(2) * s / math.sqrt(per_pass.size)  # ~47 us
+    band = (1000.0, 6000.0)  # 1/B = 0.2 ms
+    # halves 2.04 and 1.89 ms agree (0.15 ms < 3 x 2 s / sqrt(n) = 0.2 ms); the full average
+    # read 2.45 ms, ~10 standard errors and > 10 % away: it locked on another lobe
+    m, why = halves_consensus(2.45e-3, (2.04e-3, 1.89e-3), per_pass, band)
+    assert m == pytest.approx(1.965e-3) and "locked on another event" in why
+    # a full average within 3 standard errors of the halves' mean is the same estimate
+    assert halves_consensus(1.965e-3 + 2.5 * se, (2.04e-3, 1.89e-3), per_pass, band)[1] == ""
+    # significant but within 10 % of the interval: within the accuracy aimed at, not acted on
+    assert halves_consensus(2.12e-3, (2.04e-3, 1.89e-3), per_pass, band)[1] == ""
+    # halves that disagree with each other (beyond 3 se and 10 %) are no consensus
+    assert halves_consensus(2.45e-3, (2.3e-3, 1.6e-3), per_pass, band)[1] == ""
+    # halves the entry band cannot resolve (0.05 ms < 1/B) are no evidence against the full
+    # average (they timed the exit's own smear)
+    assert halves_consensus(0.7e-3, (0.056e-3, 0.037e-3), per_pass, band)[1] == ""
+    # a negative or missing half is not a measurement
+    assert halves_consensus(2.45e-3, (2.0e-3, -0.3e-3), per_pass, band)[1] == ""
+    assert halves_consensus(2.45e-3, (2.0e-3, math.nan), per_pass, band)[1] == ""
+
+
 def test_robust_refuses_a_record_whose_halves_time_different_events():
     # every other pass has its entry 0.9 ms earlier (e.g. a lobe of ringing taken for the event
     # on half the passes): odd and even passes give 0.6 and 1.5 ms, 0.9 ms apart, more than

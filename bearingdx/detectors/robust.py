@@ -548,6 +548,44 @@ def halves_gate(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray
     return "", 0.5 * diff
 
 
+def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray,
+                     band_e: tuple[float, float]) -> tuple[float, str]:
+    """The odd- and even-pass intervals' consensus when the full average contradicts it.
+
+    The full record's interval ``dt`` (s) and the mean m of the halves ``half_dt`` (s,
+    :func:`split_half_dt`) are the same estimate from the same passes (each half is an
+    average over half of them), so they differ only by noise: with s the per-pass scatter
+    of the ``per_pass`` intervals (n of them), m has a standard error s / sqrt(n) and so
+    does dt; their difference, taken as independent (conservative), sqrt(2) s / sqrt(n).
+    When the halves agree with each other (the :func:`halves_gate` acceptance: within
+    ``HALVES_Z`` standard errors of their difference, or within ``HALVES_TOLERANCE`` of m),
+    m is an interval the entry band resolves (:func:`entry_resolution_gate`), and dt lies
+    beyond ``HALVES_Z`` standard errors *and* ``HALVES_TOLERANCE`` of m from it, the full
+    average locked on another event (a lobe one beat away) that neither half shows; two
+    independent halves agreeing outweigh it. Returns (m, warning) then, else (NaN, '')."""
+    a, b = half_dt
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(dt)) or per_pass.size < 4:
+        return math.nan, ""
+    if a <= 0 or b <= 0:
+        return math.nan, ""
+    m = 0.5 * (a + b)
+    s = float(np.std(per_pass, ddof=1))
+    se_diff = 2.0 * s / math.sqrt(per_pass.size)
+    if abs(a - b) > max(HALVES_Z * se_diff, HALVES_TOLERANCE * m):
+        return math.nan, ""
+    if entry_resolution_gate(m, band_e):
+        return math.nan, ""
+    se_full = math.sqrt(2.0) * s / math.sqrt(per_pass.size)
+    off = abs(dt - m)
+    if off <= HALVES_Z * se_full or off <= HALVES_TOLERANCE * m:
+        return math.nan, ""
+    return m, (f"the full average gives an entry-exit interval of {dt * 1e3:.4g} ms, but the "
+               f"odd and the even passes agree on {a * 1e3:.4g} and {b * 1e3:.4g} ms "
+               f"({off / max(se_full, 1e-300):.0f} standard errors from the full average): "
+               "the full average locked on another event (a lobe of the exit's ringing) "
+               f"that neither half shows; the halves' mean {m * 1e3:.4g} ms is used")
+
+
 def entry_resolution_gate(dt: float, band_e: tuple[float, float]) -> str:
     """'' when an entry ``dt`` (s) before the exit can be told from the exit in the entry
     band ``band_e`` (Hz): a zero-phase band-limited envelope of width B smears an impulse
@@ -855,10 +893,22 @@ class RobustDetector(DetectorBase):
                 t_entry[bad] = np.nan
                 conf[bad] = 0.0
         exit_rejected = ""
-        dt_se = None
+        dt_se: float | None = None
+        consensus = False
         if not rejected:
             d = t_exit - t_entry
             exit_rejected, amb = halves_gate(dt_avg, half_dt, d[np.isfinite(d)])
+            if not exit_rejected and amb == 0:
+                m_h, why = halves_consensus(dt_avg, half_dt, d[np.isfinite(d)], band_e)
+                if why:
+                    # the per-pass intervals stay as picked (guided by the full average);
+                    # the halves' disagreement is the interval's standard error
+                    warnings.append(why)
+                    dt_avg = m_h
+                    consensus = True
+                    n_ok = int(np.isfinite(d).sum())
+                    own = float(np.std(d[np.isfinite(d)], ddof=1)) / math.sqrt(n_ok)
+                    dt_se = max(own, 0.5 * abs(half_dt[0] - half_dt[1]))
             if exit_rejected:
                 warnings.append(exit_rejected)
                 dt_avg = math.nan
@@ -890,5 +940,6 @@ class RobustDetector(DetectorBase):
                    "exit_rejected_reason": exit_rejected,
                    "impulse_check_band_hz": band_i, "impulse_ratio": ratio_i,
                    "average_impulse": pw_i,
-                   "split_half_entry_sigma": halves, "split_half_dt_s": half_dt},
+                   "split_half_entry_sigma": halves, "split_half_dt_s": half_dt,
+                   "halves_consensus": consensus},
         )
