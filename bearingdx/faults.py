@@ -483,6 +483,18 @@ def identify_fault(
         plan[name] = rows
     thr_db = detection_threshold_db(pfa, max(n_total, 1))
     thr = 10 ** (thr_db / 10)
+    # (keyed by the spectrum: P, or the explained-away copy Q; both live until the return)
+    ratio_cache: dict[int, np.ndarray] = {}
+
+    def _ratio_array(P: np.ndarray) -> np.ndarray:
+        """SES power over its running median (81 bins): the per-bin chi-square-2 ratio."""
+        key = id(P)
+        if key not in ratio_cache:
+            from scipy.ndimage import median_filter
+
+            ratio_cache[key] = P / np.maximum(median_filter(P, size=81, mode="nearest"), 1e-300)
+        return ratio_cache[key]
+
     # shaft sub-harmonics (mechanical looseness, rub: fr / 2, fr / 3, fr / 4) present in the
     # SES: a fault line at a fractional shaft order p / q of a present q is a looseness line,
     # like the integer shaft harmonics (an fr / 2 comb with its 3rd-order sidebands is
@@ -490,9 +502,7 @@ def identify_fault(
     subsync: list[int] = []
     subsync_lines: list[dict[str, Any]] = []
     if comb_test:
-        from scipy.ndimage import median_filter
-
-        R0 = P / np.maximum(median_filter(P, size=81, mode="nearest"), 1e-300)
+        R0 = _ratio_array(P)
         cand_sub = [(q, jq) for q in (2, 3, 4) for jq in range(1, q) if math.gcd(jq, q) == 1]
         for q, jq in cand_sub:
             c = jq * freqs.fr / q
@@ -627,17 +637,6 @@ def identify_fault(
         return {"name": name, "lines": lines, "sidebands": sbs, "score": float(score) if det_h
                 else 0.0, "eligible": eligible, "conf": conf, "f": f_est, "slip": s_est - 1,
                 "stat": stat, "fm": fm, "comb": comb}
-
-    ratio_cache: dict[int, np.ndarray] = {}
-
-    def _ratio_array(P: np.ndarray) -> np.ndarray:
-        """SES power over its running median (81 bins): the per-bin chi-square-2 ratio."""
-        key = id(P)
-        if key not in ratio_cache:
-            from scipy.ndimage import median_filter
-
-            ratio_cache[key] = P / np.maximum(median_filter(P, size=81, mode="nearest"), 1e-300)
-        return ratio_cache[key]
 
     def _exclusions(name: str, f_est: float, fm: float, Rr: np.ndarray) -> np.ndarray:
         """Bins of the fault family, which must never testify for a competing comb: shaft
