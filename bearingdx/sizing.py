@@ -458,9 +458,16 @@ class CalibrationCurve:
 
     def chain_solutions(self, dt: float) -> list[tuple[float, float, float]]:
         """Every solution of dt(L) = ``dt`` (s), one per monotone piece (:meth:`chains`)
-        that spans it: (length m, dL/d(dt) of the piece's PCHIP interpolant there, m/s, and
-        the secant dL/d(dt) of the two simulated points bracketing it, m/s - what the
-        simulations themselves say about the local slope)."""
+        that spans it: (length m, dL/d(dt) there, m/s, and the secant dL/d(dt) of the two
+        simulated points bracketing it, m/s - what the simulations themselves say about the
+        local slope).
+
+        The length and slope come from the robust local line through the piece's points
+        next to the solution (:func:`local_line`, two each side) when the piece has three
+        or more points, else from the PCHIP interpolant: dt(L) is locally smooth and
+        near-linear (slope 1/v .. 1/(2 v), physics notes section 2), and interpolating
+        through each noisy simulated median would carry its scatter (on this model
+        0.3-0.5 ms, one lobe of the exit's ringing, between neighbouring points)."""
         from scipy.interpolate import PchipInterpolator
 
         out = []
@@ -471,8 +478,27 @@ class CalibrationCurve:
                 continue
             f = PchipInterpolator(d, L)
             k = int(np.clip(np.searchsorted(d, dt), 1, d.size - 1))
-            out.append((float(f(dt)), float(f.derivative()(dt)),
-                        float((L[k] - L[k - 1]) / (d[k] - d[k - 1]))))
+            sec = float((L[k] - L[k - 1]) / (d[k] - d[k - 1]))
+            line = local_line(L, d, k)
+            if line is not None:
+                a, b, _ = line
+                out.append(((dt - a) / b, 1.0 / b, sec))
+            else:
+                out.append((float(f(dt)), float(f.derivative()(dt)), sec))
+        return out
+
+    def line_scatter(self, dt: float) -> float:
+        """Typical deviation (s) of the simulated points next to the solution at ``dt``
+        from their local line (:func:`local_line`: 1.4826 x the median absolute residual),
+        largest over the pieces that span ``dt``; NaN when no line is fitted."""
+        out = math.nan
+        for L, d in self.chains():
+            if not d[0] <= dt <= d[-1]:
+                continue
+            k = int(np.clip(np.searchsorted(d, dt), 1, d.size - 1))
+            line = local_line(L, d, k)
+            if line is not None:
+                out = line[2] if not math.isfinite(out) else max(out, line[2])
         return out
 
     def invert(self, dt: float) -> tuple[float, float, float]:
@@ -487,6 +513,30 @@ class CalibrationCurve:
         """
         sols = self.chain_solutions(dt)
         return _combine_solutions(sols)
+
+
+def local_line(L: np.ndarray, d: np.ndarray, k: int) -> tuple[float, float, float] | None:
+    """Robust straight line dt = a + b L through the points of a monotone piece next to a
+    solution bracketed by points ``k - 1`` and ``k`` (lengths ``L`` m, intervals ``d`` s,
+    sorted): up to two points each side, a Theil-Sen fit (slope: median of the pairwise
+    slopes; intercept: median of d - b L). A simulated detection that locked on another
+    lobe is one point a beat away, not Gaussian noise: a median-based line ignores it where
+    a least-squares line or an interpolant would follow it. The points are not weighted by
+    their replicates: such a failure is systematic at that length (every replicate locks on
+    the same lobe), so a median of more runs is no more trustworthy against it. Returns
+    (a s, b s/m, 1.4826 x the median absolute residual s) or None with fewer than three
+    points or a slope <= 0."""
+    idx = np.arange(max(0, k - 2), min(L.size, k + 2))
+    if idx.size < 3:
+        return None
+    x, y = L[idx], d[idx]
+    i, j = np.triu_indices(idx.size, 1)
+    b = float(np.median((y[j] - y[i]) / (x[j] - x[i])))
+    if not b > 0:
+        return None
+    a = float(np.median(y - b * x))
+    res = 1.4826 * float(np.median(np.abs(y - a - b * x)))
+    return a, b, res
 
 
 def _combine_solutions(sols: list[tuple[float, float, float]]) -> tuple[float, float, float]:
@@ -799,6 +849,10 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
     if dt_scatter is not None and math.isfinite(dt_scatter):
         comp["record_to_record"] = (abs(dldt) * dt_scatter
                                     * math.sqrt(1.0 + 1.0 / max(1, n_replicates)))
+    scatter = curve.line_scatter(dt)
+    if math.isfinite(scatter) and scatter > 0:
+        # the simulated points' own deviation from the local line the size is read on
+        comp["calibration_fit"] = abs(dldt) * scatter
     if ambiguity > 0:
         comp["calibration_ambiguity"] = ambiguity
         notes = notes + ("the calibrated dt(L) curve is not monotone: several sizes give the "

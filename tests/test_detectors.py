@@ -436,3 +436,34 @@ def test_robust_times_the_first_lobe_when_a_later_lobe_is_larger():
     hits = get_detector("robust").detect(x, fs, ctx)
     assert hits.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
     assert any("first lobe" in w for w in hits.warnings)
+
+
+def test_exit_timed_on_a_later_lobe_is_retimed_from_an_earlier_band_onset():
+    # the exit impulse rings a 4.5 kHz mode (slowly decaying: no deep dip follows its first
+    # lobe) and, 0.5 ms later, a larger 22 kHz burst (modes ringing up after the impact).
+    # The widest candidate band (3-24.3 kHz) is the best resolved but its largest lobe is
+    # the late burst; the 3-12 kHz band, which the burst does not reach, starts at the
+    # impact. An impact starts its response in every band at once, so the earlier onset
+    # wins: the interval is the true 1.5 ms (before: ~2.0 ms)
+    from bearingdx.detectors.synthetic import _kernel
+
+    fs, rpm, dt = 51200.0, 1200, 1.5e-3
+    ctx = DetectionContext.create(BEARING, rpm)
+    rec = double_impact_signal(fs, 1.0, ctx.fault_period, dt, snr_db=25, seed=1,
+                               f_exit=4500.0, zeta_exit=0.02)
+    x = rec.signal.copy()
+    t = np.arange(x.size) / fs
+    for tc in rec.t_exit:
+        i0 = int(math.ceil((tc + 0.5e-3) * fs))
+        m = min(int(0.004 * fs), x.size - i0)
+        x[i0:i0 + m] += 3.0 * _kernel(t[i0:i0 + m] - (tc + 0.5e-3), 22000.0, 0.03, "impulse")
+    hits = get_detector("robust", exit_band=(3000.0, 6000.0)).detect(x, fs, ctx)
+    assert hits.parameters["exit_timing_band"][1] > 22000.0
+    assert hits.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+    assert any("another candidate band" in w for w in hits.warnings)
+    h0, h1 = hits.extra["split_half_dt_s"]  # the halves are timed in the same window
+    assert h0 == pytest.approx(dt, abs=_tol(dt, fs)) and h1 == pytest.approx(dt, abs=_tol(dt, fs))
+    # without the late burst nothing moves
+    clean = get_detector("robust", exit_band=(3000.0, 6000.0)).detect(rec.signal, fs, ctx)
+    assert clean.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+    assert not any("moved" in w for w in clean.warnings)

@@ -391,9 +391,13 @@ def test_non_monotone_curve_inverts_on_the_physical_piece():
     assert sols[0][2] < 0.5 * v
     # without the bearing there is no kinematic reference: both solutions, their half range
     # as the ambiguity
+    # (the physical piece has 4 points: its solution is read on the robust local line, whose
+    # chord of the slightly curved bridged dt(L) is within 1e-3 of the truth - a 3 um bias -
+    # where PCHIP through exact points was within 1e-4)
+    assert sols[1][0] == pytest.approx(L_true, rel=1e-3)
     L_mid, _, amb = curve.invert(_bridged_dt(L_true))
-    assert amb == pytest.approx(0.5 * (L_true - sols[0][0]), rel=1e-4)
-    assert L_mid == pytest.approx(0.5 * (L_true + sols[0][0]), rel=1e-4)
+    assert amb == pytest.approx(0.5 * (L_true - sols[0][0]), rel=1e-3)
+    assert L_mid == pytest.approx(0.5 * (L_true + sols[0][0]), rel=1e-3)
     # with it, only the piece whose slope is physical counts: the true size, no ambiguity
     cal = size_calibrated(_geo_for(L_true), curve, _FS_C, bearing=B)
     assert cal.method == "model-calibrated" and cal.resolvable
@@ -506,3 +510,33 @@ def test_robust_calibration_refines_again_when_the_first_bracket_misses():
     cal = size_calibrated(_geo_for(true_L), curve, _FS_C, bearing=B)
     assert cal.method == "model-calibrated"
     assert cal.length == pytest.approx(true_L, rel=1e-3)
+
+
+def test_calibration_inverts_a_robust_local_line_not_the_noisy_points():
+    # bridged kinematics (the independent reference) sampled at 1.8-3.4 mm; the 3.0 mm
+    # simulated detection read 0.05 ms short (a lobe switch, not noise): still a rising curve
+    # whose secants stay in the kinematic band, but PCHIP through the points follows the bad
+    # one (+1.5 .. +4 % at 2.7-2.9 mm); the Theil-Sen line through the points next to the
+    # solution ignores it
+    from scipy.interpolate import PchipInterpolator
+
+    from bearingdx.sizing import CalibrationCurve, local_line
+
+    Lg = np.array([1.8, 2.2, 2.6, 3.0, 3.4]) * 1e-3
+    d = np.array([_bridged_dt(v) for v in Lg])
+    d[3] -= 0.05e-3
+    curve = CalibrationCurve(Lg, d, "x")
+    for L_true in (2.7e-3, 2.8e-3, 2.9e-3):
+        dt = _bridged_dt(L_true)
+        pchip = float(PchipInterpolator(d, Lg)(dt))
+        assert abs(pchip / L_true - 1) > 0.01
+        cal = size_calibrated(_geo_for(L_true), curve, _FS_C, bearing=B)
+        assert cal.method == "model-calibrated" and cal.resolvable
+        assert cal.length == pytest.approx(L_true, rel=1e-3)
+    # the line's slope is the bridged one, dL/d(dt) = 2 v cos(wc dt) ~ 2 v
+    a, b, res = local_line(Lg, d, 3)
+    v = R0 * _omega(_RPM_C)
+    assert 1.0 / b == pytest.approx(2 * v, rel=0.02)
+    assert res < 0.01e-3                                     # the median residual ignores it
+    # fewer than three points: no line (the inversion falls back to PCHIP)
+    assert local_line(Lg[:2], d[:2], 1) is None

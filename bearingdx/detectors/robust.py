@@ -759,12 +759,15 @@ class RobustDetector(DetectorBase):
         best = None
         win_t: np.ndarray | None = None  # the timing band's aligned power windows
         win_w = (-0.03, 0.06)  # and the exit search window there (periods)
+        onsets: list[tuple[float, float]] = []  # every candidate band's (onset, uncertainty)
         for cb in cands:
             env_c = np.abs(analytic_band(x, fs, *cb))
             win_c, _ = aligned_windows(env_c**2, fs, t_exit, tau)
             pw_c = power_profile(win_c[keep], tau <= -w_pre, p["average"])
             got = exit_onset(pw_c, tau, tau <= -w_pre, T, cb[1] - cb[0], p["threshold"],
                              lobe_span=float(smooth or 0.0))
+            if got is not None:
+                onsets.append(got)
             if got is not None and (best is None or got[1] < best[1]):
                 best = (got[0], got[1], cb)
                 win_t, win_w = win_c, (-0.03, 0.06)
@@ -783,6 +786,7 @@ class RobustDetector(DetectorBase):
         # exit band shows the exit clearly (>= EXIT_SIGMA), and its rise (within 0.1 period
         # after the exit-band alignment) comes clearly later (by more than 3 samples), the
         # earlier rise was the unloading and the impact is the later event
+        overridden = False
         i0 = int(np.searchsorted(tau, 0.0))
         lo_w, hi_w = i0 - int(0.02 * T / step), i0 + int(0.1 * T / step)
         if (band_i[0] >= band_x[1] and hi_w < tau.size
@@ -803,6 +807,7 @@ class RobustDetector(DetectorBase):
                                 "the unloading, not at the impact)")
                 tau_c, band_t = tau_i, band_i
                 win_t, win_w = win_i, win_wi
+                overridden = True
         # modes that beat or ring up after the impact can put the largest lobe of the exit's
         # response after its first one: the first lobe of the burst (first_lobe_of_burst) is
         # the candidate onset, checked against the entry below
@@ -813,6 +818,25 @@ class RobustDetector(DetectorBase):
                                p["threshold"], window=win_w, first_lobe=True)
             if got_f is not None and got_f[0] < tau_c - 3.0 / fs:
                 first = got_f[0]
+        # an impact starts its response in every band at once, so the candidate bands'
+        # onsets agree within their uncertainties; one clearly earlier than the chosen
+        # band's (beyond 3 combined sigmas) means the chosen band was timed on a later lobe
+        # of the burst (a first lobe without a deep dip after it, which the walk above
+        # needs): the chosen band is re-timed within 3 combined sigmas of that onset
+        cross: tuple[float, float] | None = None  # its window (periods, before the shift)
+        if first is None and win_t is not None and not smooth and not overridden \
+                and best is not None:
+            early = [(u, o) for o, u in onsets if o < tau_c - 3.0 * math.hypot(u, t_unc)]
+            if early:
+                u, o = min(early)  # the best resolved of them
+                sc = 3.0 * math.hypot(u, t_unc)
+                pw_b = power_profile(win_t[keep], tau <= -w_pre, p["average"])
+                win_x = ((o - sc) / T, (o + sc) / T)
+                got_x = exit_onset(pw_b, tau, tau <= -w_pre, T, band_t[1] - band_t[0],
+                                   p["threshold"], window=win_x)
+                if got_x is not None and abs(got_x[0] - o) <= sc \
+                        and got_x[0] < tau_c - 3.0 / fs:
+                    first, cross = got_x[0], win_x
         t_exit = t_exit + tau_c
         tau = tau - tau_c
         rise = 2.0 / (band_e[1] - band_e[0])
@@ -834,13 +858,21 @@ class RobustDetector(DetectorBase):
             shift = first - tau_c
             warnings.append(f"exit onset moved {-shift * 1e3:.3g} ms earlier, to the first lobe "
                             "of the exit's response (its largest lobe comes later: modes "
-                            "ringing up after the impact)")
+                            "ringing up after the impact)"
+                            + ("; another candidate band's onset showed it" if cross else ""))
             t_exit = t_exit + shift
             tau = tau - shift
             tau_a = tau_a - shift
-            win_w = (win_w[0] - shift / T, win_w[1] - shift / T)
+            if cross is not None:
+                # relative to the alignment before the shifts: the halves' window below
+                # subtracts the total shift (tau_c)
+                win_w = cross
+            else:
+                # (as measured in docs/diagnosis.md: this moves the halves' window |shift|
+                # later than the full record's - see "Consistency gates")
+                win_w = (win_w[0] - shift / T, win_w[1] - shift / T)
             tau_c = first
-            moved_first = True
+            moved_first = cross is None
         t_entry = np.full(t_exit.size, np.nan)
         conf = np.zeros(t_exit.size)
         dt_avg = -tau_a if math.isfinite(tau_a) else math.nan
