@@ -13,8 +13,9 @@ Two methods:
   unloaded, :func:`bearingdx.spall.recontact_deflection`); otherwise the regime the notes
   imply for the depth, ``bridged`` without a depth, and the notes say so.
 * ``model-calibrated`` - simulate the measured conditions over candidate sizes, run the *same*
-  detector on each simulated record, and invert the resulting dt(L) curve (monotone PCHIP
-  interpolation). This absorbs every bias the detector and the physics share (finite
+  detector on each simulated record, and invert the resulting dt(L) curve (on its monotone
+  piece: a robust Theil-Sen line through the points next to the solution, PCHIP where the
+  piece has only two points). This absorbs every bias the detector and the physics share (finite
   unloading distance at the entry, band smearing, damping delays).
 
 The cage speed comes from the measured BPFO when available (omega_c = 2 pi BPFO_measured / Z,
@@ -463,7 +464,7 @@ class CalibrationCurve:
         local slope).
 
         The length and slope come from the robust local line through the piece's points
-        next to the solution (:func:`local_line`, two each side) when the piece has three
+        next to the solution (:func:`local_line`, up to one more each side) when the piece has three
         or more points, else from the PCHIP interpolant: dt(L) is locally smooth and
         near-linear (slope 1/v .. 1/(2 v), physics notes section 2), and interpolating
         through each noisy simulated median would carry its scatter (on this model
@@ -504,11 +505,12 @@ class CalibrationCurve:
     def invert(self, dt: float) -> tuple[float, float, float]:
         """(length, dL/d(dt), ambiguity) at ``dt``.
 
-        The curve is inverted by PCHIP on the monotone piece (:meth:`chains`) that spans the
-        measured dt - never across a fall, which is a failed simulated detection. When
-        several pieces span it (two competing points, each possibly the failure), every one
-        gives a solution: the midpoint of their range is returned with the mean slope and the
-        ambiguity is half the range (a real uncertainty of the model-based inversion).
+        The curve is inverted on the monotone piece (:meth:`chains`) that spans the measured
+        dt (:meth:`chain_solutions`: robust local line, else PCHIP) - never across a fall,
+        which is a failed simulated detection. When several pieces span it (two competing
+        points, each possibly the failure), every one gives a solution: the midpoint of
+        their range is returned with the mean slope and the ambiguity is half the range (a
+        real uncertainty of the model-based inversion).
         NaN when no piece spans dt.
         """
         sols = self.chain_solutions(dt)
@@ -518,19 +520,27 @@ class CalibrationCurve:
 def local_line(L: np.ndarray, d: np.ndarray, k: int) -> tuple[float, float, float] | None:
     """Robust straight line dt = a + b L through the points of a monotone piece next to a
     solution bracketed by points ``k - 1`` and ``k`` (lengths ``L`` m, intervals ``d`` s,
-    sorted): up to two points each side, a Theil-Sen fit (slope: median of the pairwise
-    slopes; intercept: median of d - b L). A simulated detection that locked on another
+    sorted): the bracketing pair and up to one more point each side, a neighbour only when
+    its spacing is at most 1.5 x the bracket's (a chord's error grows with the square of
+    its span: dt(L) is near-linear only locally, and the coarse candidates are spaced
+    x1.8 in L), then a Theil-Sen fit (slope: median of the pairwise slopes; intercept:
+    median of d - b L). A simulated detection that locked on another
     lobe is one point a beat away, not Gaussian noise: a median-based line ignores it where
     a least-squares line or an interpolant would follow it. The points are not weighted by
     their replicates: such a failure is systematic at that length (every replicate locks on
     the same lobe), so a median of more runs is no more trustworthy against it. Returns
     (a s, b s/m, 1.4826 x the median absolute residual s) or None with fewer than three
     points or a slope <= 0."""
-    idx = np.arange(max(0, k - 2), min(L.size, k + 2))
-    if idx.size < 3:
+    width = L[k] - L[k - 1]
+    idx = [k - 1, k]
+    if k >= 2 and L[k - 1] - L[k - 2] <= 1.5 * width:
+        idx.insert(0, k - 2)
+    if k + 1 < L.size and L[k + 1] - L[k] <= 1.5 * width:
+        idx.append(k + 1)
+    if len(idx) < 3:
         return None
-    x, y = L[idx], d[idx]
-    i, j = np.triu_indices(idx.size, 1)
+    x, y = L[np.array(idx)], d[np.array(idx)]
+    i, j = np.triu_indices(x.size, 1)
     b = float(np.median((y[j] - y[i]) / (x[j] - x[i])))
     if not b > 0:
         return None
@@ -762,7 +772,9 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
     one length (``n_replicates`` runs per curve point): the measured record is one such draw
     and each curve point a median of ``n_replicates``, so it adds the component
     ``record_to_record`` = |dL/d(dt)| dt_scatter sqrt(1 + 1/n_replicates), which the
-    pass-to-pass spread of a single record cannot show.
+    pass-to-pass spread of a single record cannot show. Where the size is read on a local
+    line (:func:`local_line`), its points' typical deviation from it (1.4826 x the median
+    absolute residual) mapped through the slope is the component ``calibration_fit``.
     With the simulated ``depth`` and the ``ball_radius`` (m) the regime reported is the
     notes' one for the calibrated length, except that a ``contact-loss`` geometric size stays
     ``contact-loss`` (the simulations' geometric ball path on the 5-DOF model is that

@@ -25,12 +25,17 @@ Method
    entry closer to the exit than the entry band's resolution 1/B is refused
    (:func:`entry_resolution_gate`). When the exit's largest lobe comes after a first lobe
    of the same burst that starts clearly after the entry, the exit onset is that first
-   lobe's (:func:`first_lobe_of_burst`). The same picking on each pass, guided by the
-   average, gives per-pass entry times.
+   lobe's (:func:`first_lobe_of_burst`); so is it when another candidate timing band's
+   onset comes clearly earlier (beyond 3 combined sigmas: an impact starts its response in
+   every band at once) and the chosen band shows a rise there. The same picking on each
+   pass, guided by the average, gives per-pass entry times.
 6. The interval is measured again on the odd and on the even passes
    (:func:`split_half_dt`); a significant disagreement beyond 10 % of dt becomes the
    interval's standard error, beyond 50 % the interval is refused
-   (:func:`halves_gate`, ``extra["exit_rejected_reason"]``).
+   (:func:`halves_gate`, ``extra["exit_rejected_reason"]``). When the halves agree and the
+   full average lies beyond 3 standard errors and 10 % from their mean, the full average
+   locked on another lobe and the halves' mean is the interval
+   (:func:`halves_consensus`, ``extra["halves_consensus"]``, a warning).
 
 Timing errors against the model's kinematic ground truth (entry at the leading edge, exit at
 re-contact): docs/diagnosis.md, "Entry/exit detection and sizing".
