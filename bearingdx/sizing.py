@@ -464,11 +464,12 @@ class CalibrationCurve:
         local slope).
 
         The length and slope come from the robust local line through the piece's points
-        next to the solution (:func:`local_line`, up to one more each side) when the piece has three
-        or more points, else from the PCHIP interpolant: dt(L) is locally smooth and
-        near-linear (slope 1/v .. 1/(2 v), physics notes section 2), and interpolating
-        through each noisy simulated median would carry its scatter (on this model
-        0.3-0.5 ms, one lobe of the exit's ringing, between neighbouring points)."""
+        next to the solution (:func:`local_line`: the bracketing pair and one neighbour
+        each side) when the piece has them, else from the PCHIP interpolant: dt(L) is
+        locally smooth and near-linear (slope 1/v .. 1/(2 v), physics notes section 2),
+        and interpolating through each noisy simulated median would carry its scatter (on
+        this model 0.3-0.5 ms, one lobe of the exit's ringing, between neighbouring
+        points)."""
         from scipy.interpolate import PchipInterpolator
 
         out = []
@@ -520,16 +521,18 @@ class CalibrationCurve:
 def local_line(L: np.ndarray, d: np.ndarray, k: int) -> tuple[float, float, float] | None:
     """Robust straight line dt = a + b L through the points of a monotone piece next to a
     solution bracketed by points ``k - 1`` and ``k`` (lengths ``L`` m, intervals ``d`` s,
-    sorted): the bracketing pair and up to one more point each side, a neighbour only when
-    its spacing is at most 1.5 x the bracket's (a chord's error grows with the square of
-    its span: dt(L) is near-linear only locally, and the coarse candidates are spaced
-    x1.8 in L), then a Theil-Sen fit (slope: median of the pairwise slopes; intercept:
-    median of d - b L). A simulated detection that locked on another
-    lobe is one point a beat away, not Gaussian noise: a median-based line ignores it where
-    a least-squares line or an interpolant would follow it. The points are not weighted by
-    their replicates: such a failure is systematic at that length (every replicate locks on
-    the same lobe), so a median of more runs is no more trustworthy against it. Returns
-    (a s, b s/m, 1.4826 x the median absolute residual s) or None with fewer than three
+    sorted): the bracketing pair and one more point each side, a neighbour only when its
+    spacing is at most 1.5 x the bracket's (a chord's error grows with the square of its
+    span: dt(L) is near-linear only locally, and the coarse candidates are spaced x1.8 in
+    L), then a Theil-Sen fit (slope: median of the pairwise slopes; intercept: median of
+    d - b L). Four points at least: with three, a bad end point enters two of the three
+    pairwise slopes, both biased the same way, and so decides their median; the caller
+    then interpolates. A simulated detection that locked on another lobe is one point a
+    beat away, not Gaussian noise: a median-based line ignores it where a least-squares
+    line or an interpolant would follow it. The points are not weighted by their
+    replicates: such a failure is systematic at that length (every replicate locks on the
+    same lobe), so a median of more runs is no more trustworthy against it. Returns
+    (a s, b s/m, 1.4826 x the median absolute residual s) or None with fewer than four
     points or a slope <= 0."""
     width = L[k] - L[k - 1]
     idx = [k - 1, k]
@@ -537,7 +540,7 @@ def local_line(L: np.ndarray, d: np.ndarray, k: int) -> tuple[float, float, floa
         idx.insert(0, k - 2)
     if k + 1 < L.size and L[k + 1] - L[k] <= 1.5 * width:
         idx.append(k + 1)
-    if len(idx) < 3:
+    if len(idx) < 4:
         return None
     x, y = L[np.array(idx)], d[np.array(idx)]
     i, j = np.triu_indices(x.size, 1)

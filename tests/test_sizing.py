@@ -516,8 +516,8 @@ def test_calibration_inverts_a_robust_local_line_not_the_noisy_points():
     # bridged kinematics (the independent reference) sampled at 1.8-3.4 mm; the 3.0 mm
     # simulated detection read 0.05 ms short (a lobe switch, not noise): still a rising curve
     # whose secants stay in the kinematic band, but PCHIP through the points follows the bad
-    # one (+1.5 .. +4 % at 2.7-2.9 mm); the Theil-Sen line through the points next to the
-    # solution ignores it
+    # one (+1.5 .. +3.3 % at 2.7-2.8 mm); the Theil-Sen line through the four points next to
+    # the solution (2.2-3.4 mm) ignores it
     from scipy.interpolate import PchipInterpolator
 
     from bearingdx.sizing import CalibrationCurve, local_line
@@ -526,7 +526,7 @@ def test_calibration_inverts_a_robust_local_line_not_the_noisy_points():
     d = np.array([_bridged_dt(v) for v in Lg])
     d[3] -= 0.05e-3
     curve = CalibrationCurve(Lg, d, "x")
-    for L_true in (2.7e-3, 2.8e-3, 2.9e-3):
+    for L_true in (2.7e-3, 2.8e-3):
         dt = _bridged_dt(L_true)
         pchip = float(PchipInterpolator(d, Lg)(dt))
         assert abs(pchip / L_true - 1) > 0.01
@@ -538,5 +538,10 @@ def test_calibration_inverts_a_robust_local_line_not_the_noisy_points():
     v = R0 * _omega(_RPM_C)
     assert 1.0 / b == pytest.approx(2 * v, rel=0.02)
     assert res < 0.01e-3                                     # the median residual ignores it
-    # fewer than three points: no line (the inversion falls back to PCHIP)
+    # three points (bracket 3.0-3.4 mm: one neighbour only): no line - a bad end point would
+    # decide the median of three slopes - and the inversion interpolates
+    assert local_line(Lg, d, 4) is None
     assert local_line(Lg[:2], d[:2], 1) is None
+    # a neighbour spaced more than 1.5 x the bracket is not local: no line either
+    wide = np.array([0.5, 2.2, 2.6, 3.0, 3.4]) * 1e-3
+    assert local_line(wide, np.array([_bridged_dt(v) for v in wide]), 2) is None
