@@ -853,6 +853,28 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
             notes = notes + (f"{len(sols) - len(good)} of {len(sols)} calibration solutions "
                              "dropped: their local slope is outside the kinematic range",)
         sols = good
+    cross_scatter = math.nan
+    if len(sols) > 1:
+        # several monotone pieces span dt: two simulated points compete for one place and one
+        # of them is a failed detection. A robust line through all the finite points there
+        # (:func:`local_line`, across the pieces) follows the points that agree and ignores
+        # the one a lobe off: the piece whose solution lies nearest its solution is kept
+        ok = np.isfinite(curve.dt) & np.isfinite(curve.lengths)
+        order = np.argsort(curve.lengths[ok], kind="stable")
+        Lf, df = curve.lengths[ok][order], curve.dt[ok][order]
+        mid = 0.5 * (min(v[0] for v in sols) + max(v[0] for v in sols))
+        k = int(np.clip(np.searchsorted(Lf, mid), 1, Lf.size - 1)) if Lf.size >= 2 else 0
+        line = local_line(Lf, df, k) if k else None
+        if line is not None:
+            at = (dt - line[0]) / line[1]
+            pick = min(sols, key=lambda v: abs(v[0] - at))
+            notes = notes + (
+                "the calibrated dt(L) curve is not monotone at the measured interval (pieces "
+                "give " + ", ".join(f"{v[0] * 1e3:.3g}" for v in sols) + " mm); a robust "
+                f"line through the simulated points there gives {at * 1e3:.3g} mm, so the "
+                f"{pick[0] * 1e3:.3g} mm solution is kept",)
+            sols = [pick]
+            cross_scatter = line[2]
     L, dldt, ambiguity = _combine_solutions(sols)
     su = speed_uncertainty if speed_uncertainty is not None else (
         0.002 if geometric.cage_source == "measured BPFO" else 0.01)
@@ -865,6 +887,8 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
         comp["record_to_record"] = (abs(dldt) * dt_scatter
                                     * math.sqrt(1.0 + 1.0 / max(1, n_replicates)))
     scatter = curve.line_scatter(dt)
+    if math.isfinite(cross_scatter):
+        scatter = cross_scatter if not math.isfinite(scatter) else max(scatter, cross_scatter)
     if math.isfinite(scatter) and scatter > 0:
         # the simulated points' own deviation from the local line the size is read on
         comp["calibration_fit"] = abs(dldt) * scatter

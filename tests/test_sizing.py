@@ -545,3 +545,32 @@ def test_calibration_inverts_a_robust_local_line_not_the_noisy_points():
     # a neighbour spaced more than 1.5 x the bracket is not local: no line either
     wide = np.array([0.5, 2.2, 2.6, 3.0, 3.4]) * 1e-3
     assert local_line(wide, np.array([_bridged_dt(v) for v in wide]), 2) is None
+
+
+def test_competing_calibration_points_are_decided_by_the_robust_line():
+    # bridged kinematics at 1.8-3.4 mm, the 2.2 mm simulated run locked on a later event (its
+    # dt is that of 2.9 mm): two monotone pieces span the dt of 2.7 mm (1.8-2.2 and
+    # 2.6-3.4), both with secants in the kinematic band, so the midpoint of their solutions
+    # with half their range as uncertainty was reported (~2.4 mm +- 0.3). The line through
+    # the four points there follows the three that agree: the 2.7 mm piece is kept
+    from bearingdx.sizing import CalibrationCurve
+
+    Lg = np.array([1.8, 2.2, 2.6, 3.0, 3.4]) * 1e-3
+    d = np.array([_bridged_dt(v) for v in Lg])
+    d[1] = _bridged_dt(2.9e-3)
+    curve = CalibrationCurve(Lg, d, "x")
+    L_true = 2.7e-3
+    sols = curve.chain_solutions(_bridged_dt(L_true))
+    assert len(sols) == 2 and sols[0][0] < 2.3e-3
+    v = R0 * _omega(_RPM_C)
+    assert all(0.5 * v <= sv[2] <= 4.0 * v for sv in sols)  # the slope gate keeps both
+    cal = size_calibrated(_geo_for(L_true), curve, _FS_C, bearing=B)
+    assert cal.resolvable and cal.length == pytest.approx(L_true, rel=2e-3)
+    assert "calibration_ambiguity" not in cal.components
+    assert any("robust line" in n for n in cal.notes)
+    # without a fourth point near the solution (3.0 mm missing: 3.4 mm is spaced twice the
+    # bracket) there is no line: both solutions are reported, half their range the ambiguity
+    sel = [0, 1, 2, 4]
+    short = CalibrationCurve(Lg[sel], d[sel], "x")
+    cal2 = size_calibrated(_geo_for(L_true), short, _FS_C, bearing=B)
+    assert "calibration_ambiguity" in cal2.components
