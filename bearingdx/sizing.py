@@ -887,6 +887,10 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
         comp["record_to_record"] = (abs(dldt) * dt_scatter
                                     * math.sqrt(1.0 + 1.0 / max(1, n_replicates)))
     scatter = curve.line_scatter(dt)
+    if math.isfinite(scatter) or math.isfinite(cross_scatter):
+        notes = notes + ("calibrated size read on a robust (Theil-Sen) line through the four "
+                         "simulated points next to the solution, not interpolated through "
+                         "them",)
     if math.isfinite(cross_scatter):
         scatter = cross_scatter if not math.isfinite(scatter) else max(scatter, cross_scatter)
     if math.isfinite(scatter) and scatter > 0:

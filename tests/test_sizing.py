@@ -533,6 +533,7 @@ def test_calibration_inverts_a_robust_local_line_not_the_noisy_points():
         cal = size_calibrated(_geo_for(L_true), curve, _FS_C, bearing=B)
         assert cal.method == "model-calibrated" and cal.resolvable
         assert cal.length == pytest.approx(L_true, rel=1e-3)
+        assert any("Theil-Sen" in n for n in cal.notes)
     # the line's slope is the bridged one, dL/d(dt) = 2 v cos(wc dt) ~ 2 v
     a, b, res = local_line(Lg, d, 3)
     v = R0 * _omega(_RPM_C)
