@@ -467,3 +467,25 @@ def test_exit_timed_on_a_later_lobe_is_retimed_from_an_earlier_band_onset():
     clean = get_detector("robust", exit_band=(3000.0, 6000.0)).detect(rec.signal, fs, ctx)
     assert clean.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
     assert not any("moved" in w for w in clean.warnings)
+
+
+def test_measured_period_counts_passes_from_gaps_so_slip_is_kept():
+    """The ball-pass period measured from exit instants must include the slip. Reference: the
+    period the exits were generated with. Numbering every pass from the first one with the
+    nominal period is off by one from k ~ 1 / (2 slip) on (25 passes at 2 %), which gave a
+    period shorter than the slip-free one (seen on model records: -0.7 % .. -1 %)."""
+    from bearingdx.detectors.robust import measured_period
+
+    rng = np.random.default_rng(11)
+    nominal = 0.0166
+    for slip in (0.0, 0.01, 0.02):
+        true = nominal / (1 - slip)
+        k = np.arange(90)
+        t = 0.003 + k * true + rng.normal(0.0, 0.1e-3, k.size)  # 0.1 ms timing jitter
+        kept = np.sort(rng.choice(k.size, 45, replace=False))  # half the passes missed
+        t_exit = np.full(k.size, np.nan)
+        t_exit[kept] = t[kept]
+        got = measured_period(t_exit, nominal)
+        assert abs(got / true - 1) < 2e-4, (slip, got, true)
+        assert got >= nominal * (1 - 2e-4)
+    assert math.isnan(measured_period(np.array([0.1, np.nan, 0.2]), nominal))
