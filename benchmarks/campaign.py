@@ -84,6 +84,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
                exit_band=list(hits.parameters["exit_band"]),
                exit_timing_band=list(hits.parameters["exit_timing_band"]),
                impulse_ratio=hits.extra.get("impulse_ratio"))
+    out.update(per_pass_truth(hits, ev))
     out.update(dt_s=hits.dt_best, geo_mm=geo.length and geo.length * 1e3,
                regime=geo.regime, resolvable=geo.resolvable,
                geo_err_pct=(geo.length / L - 1) * 100 if geo.length else None)
@@ -122,6 +123,36 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
                    cal_notes=[n for n in cal.notes if "calibrat" in n or "not sized" in n])
     out["wall_s"] = time.perf_counter() - t0
     return out
+
+
+def per_pass_truth(hits, ev) -> dict:
+    """Per-pass timing errors against the kinematic truth (docs/diagnosis.md, "Held-out
+    check"): each detected exit is matched to the nearest true re-contact (within a third of
+    the period); medians over the matched passes of exit - re-contact and entry -
+    ``Events.t_entry`` (s), the passes found and matched, and the true mean period (s)."""
+    te = np.asarray(ev.t_entry, dtype=float)
+    tx = np.asarray(ev.t_recontact if ev.t_recontact is not None else ev.t_exit, dtype=float)
+    tx = np.where(np.isfinite(tx), tx, np.asarray(ev.t_exit, dtype=float))
+    period = hits.extra.get("period_s") or float(np.median(np.diff(te)))
+    ee, xe = [], []
+    for a, cx in zip(hits.t_entry, hits.t_exit, strict=True):
+        if not math.isfinite(cx) or not np.isfinite(tx).any():
+            continue
+        j = int(np.nanargmin(np.abs(tx - cx)))
+        if abs(tx[j] - cx) < period / 3:
+            xe.append(cx - tx[j])
+            if math.isfinite(a):
+                ee.append(a - te[j])
+
+    def med(v: list) -> float | None:
+        return float(np.median(v)) if v else None
+
+    return {"exit_err_median_s": med(xe), "entry_err_median_s": med(ee),
+            "n_passes_found": int(np.isfinite(hits.t_exit).sum()), "n_passes_matched": len(xe),
+            "n_passes_true": int(te.size),
+            "true_period_s": float(np.polyfit(np.arange(te.size), te, 1)[0])
+            if te.size >= 3 else None,
+            "period_s": hits.extra.get("period_s")}
 
 
 def cases(n: int, seed: int, perturbations: bool) -> list[dict]:
