@@ -469,8 +469,6 @@ def test_exit_timed_on_a_later_lobe_is_retimed_from_an_earlier_band_onset():
     assert not any("moved" in w for w in clean.warnings)
 
 
-@pytest.mark.xfail(strict=True, reason="known period error, fix measured and held back: "
-                   "docs/diagnosis.md, Held-out check (seeds 6-7, clean variants)")
 def test_measured_period_counts_passes_from_gaps_so_slip_is_kept():
     """The ball-pass period measured from exit instants must include the slip. Reference: the
     period the exits were generated with. Numbering every pass from the first one with the

@@ -130,24 +130,38 @@ def beat_period(pw: np.ndarray, tau: np.ndarray, span: float) -> float:
 
 
 def measured_period(t_exit: np.ndarray, period: float) -> float:
-    """Mean ball-pass period (s) from the exit instants: least-squares slope of t_k against
-    the pass number k = round((t_k - t_0) / period). Includes slip; NaN with < 3 passes.
+    """Mean ball-pass period (s) from the exit instants, slip included.
 
-    Known error (docs/diagnosis.md, "Held-out check"): numbering every pass from the first
-    with the nominal period is off by one from k ~ 1 / (2 slip) on, so with many passes at
-    1-2 % slip the period comes out shorter than the slip-free one (1.4-2.7 % short of the
-    truth on model records). Counting from consecutive gaps fixes it, but it moves the
-    calibrated campaign maxima of seeds 5 and 7 (records with wrong detections) the wrong way,
-    so it is not applied yet; ``test_measured_period_counts_passes_from_gaps_so_slip_is_kept``
-    is an expected failure until it is."""
+    Least-squares slope of t_k against the pass number k. The pass numbers are counted
+    from consecutive gaps, k_i = k_(i-1) + round((t_i - t_(i-1)) / P), P the nominal period
+    refined once by the first fit: numbering every pass from the first one,
+    round((t_k - t_0) / P), is off by one from k ~ 1 / (2 s) on (s the slip; 25-35 passes
+    at 1.5-2 % slip), which made the period *shorter* than the slip-free one.
+
+    Parameters
+    ----------
+    t_exit : ndarray
+        Exit instants (s); NaN entries are ignored, missed passes allowed.
+    period : float
+        Nominal (slip-free) fault period (s), used to count the passes in each gap.
+
+    Returns
+    -------
+    float
+        The period (s); NaN with fewer than 3 passes or 3 distinct pass numbers.
+    """
     t = np.sort(t_exit[np.isfinite(t_exit)])
     if t.size < 3:
         return math.nan
-    k = np.round((t - t[0]) / period)
-    if np.unique(k).size < 3:
-        return math.nan
-    slope, _ = np.polyfit(k, t, 1)
-    return float(slope)
+    est = period
+    slope = math.nan
+    for _ in range(2):
+        k = np.concatenate(([0.0], np.cumsum(np.maximum(1.0, np.round(np.diff(t) / est)))))
+        if np.unique(k).size < 3:
+            return math.nan
+        slope = float(np.polyfit(k, t, 1)[0])
+        est = slope
+    return slope
 
 
 def _entry_low(fs: float, context: DetectionContext) -> float:
