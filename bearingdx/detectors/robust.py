@@ -207,9 +207,13 @@ def timing_bands(band_x: tuple[float, float], low: float, fs: float
     return out or [(band_x[0], min(top, 2 * band_x[1] - band_x[0]))]
 
 
+#: Where the exit onset is searched around the aligned exits (fractions of the fault period).
+EXIT_WINDOW = (-0.03, 0.06)
+
+
 def exit_onset(pw: np.ndarray, tau: np.ndarray, base: np.ndarray, period: float,
                bandwidth: float, threshold: float = 0.5,
-               window: tuple[float, float] = (-0.03, 0.06), lobe_span: float = 0.0,
+               window: tuple[float, float] = EXIT_WINDOW, lobe_span: float = 0.0,
                first_lobe: bool = False) -> tuple[float, float] | None:
     """Onset (s, relative to the alignment) of the exit impact in a floor-removed averaged
     power profile ``pw`` and its timing uncertainty (s).
@@ -785,7 +789,7 @@ class RobustDetector(DetectorBase):
         cands = timing_bands(band_x, _entry_low(fs, context), fs)
         best = None
         win_t: np.ndarray | None = None  # the timing band's aligned power windows
-        win_w = (-0.03, 0.06)  # and the exit search window there (periods)
+        win_w = EXIT_WINDOW  # and the exit search window there (periods)
         onsets: list[tuple[float, float]] = []  # every candidate band's (onset, uncertainty)
         for cb in cands:
             env_c = np.abs(analytic_band(x, fs, *cb))
@@ -797,7 +801,7 @@ class RobustDetector(DetectorBase):
                 onsets.append(got)
             if got is not None and (best is None or got[1] < best[1]):
                 best = (got[0], got[1], cb)
-                win_t, win_w = win_c, (-0.03, 0.06)
+                win_t, win_w = win_c, EXIT_WINDOW
         if best is None:
             tau_c = 0.0
             warnings.append("no band shows a clear exit onset: the exits are the exit band's "
