@@ -457,11 +457,12 @@ class CalibrationCurve:
                 start = i
         return out
 
-    def chain_solutions(self, dt: float) -> list[tuple[float, float, float]]:
+    def chain_solutions(self, dt: float) -> list[tuple[float, float, float, float]]:
         """Every solution of dt(L) = ``dt`` (s), one per monotone piece (:meth:`chains`)
-        that spans it: (length m, dL/d(dt) there, m/s, and the secant dL/d(dt) of the two
+        that spans it: (length m, dL/d(dt) there, m/s, the secant dL/d(dt) of the two
         simulated points bracketing it, m/s - what the simulations themselves say about the
-        local slope).
+        local slope - and the typical deviation of the points from the local line, s,
+        1.4826 x their median absolute residual; NaN where PCHIP was used).
 
         The length and slope come from the robust local line through the piece's points
         next to the solution (:func:`local_line`: the bracketing pair and one neighbour
@@ -483,24 +484,10 @@ class CalibrationCurve:
             sec = float((L[k] - L[k - 1]) / (d[k] - d[k - 1]))
             line = local_line(L, d, k)
             if line is not None:
-                a, b, _ = line
-                out.append(((dt - a) / b, 1.0 / b, sec))
+                a, b, res = line
+                out.append(((dt - a) / b, 1.0 / b, sec, res))
             else:
-                out.append((float(f(dt)), float(f.derivative()(dt)), sec))
-        return out
-
-    def line_scatter(self, dt: float) -> float:
-        """Typical deviation (s) of the simulated points next to the solution at ``dt``
-        from their local line (:func:`local_line`: 1.4826 x the median absolute residual),
-        largest over the pieces that span ``dt``; NaN when no line is fitted."""
-        out = math.nan
-        for L, d in self.chains():
-            if not d[0] <= dt <= d[-1]:
-                continue
-            k = int(np.clip(np.searchsorted(d, dt), 1, d.size - 1))
-            line = local_line(L, d, k)
-            if line is not None:
-                out = line[2] if not math.isfinite(out) else max(out, line[2])
+                out.append((float(f(dt)), float(f.derivative()(dt)), sec, math.nan))
         return out
 
     def invert(self, dt: float) -> tuple[float, float, float]:
@@ -552,7 +539,7 @@ def local_line(L: np.ndarray, d: np.ndarray, k: int) -> tuple[float, float, floa
     return a, b, res
 
 
-def _combine_solutions(sols: list[tuple[float, float, float]]) -> tuple[float, float, float]:
+def _combine_solutions(sols: list[tuple[float, ...]]) -> tuple[float, float, float]:
     """(midpoint length, mean slope, half range) of per-piece solutions; NaN when none."""
     if not sols:
         return math.nan, math.nan, math.nan
@@ -816,6 +803,8 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
 
     dt = geometric.dt
     sols = curve.chain_solutions(dt)
+    # the simulated points' deviation from the local line of any piece spanning dt
+    scatter = max((sv[3] for sv in sols if math.isfinite(sv[3])), default=math.nan)
     if not sols:
         fin = curve.dt[np.isfinite(curve.dt)]
         margin = 3.0 * dt_scatter if dt_scatter is not None and math.isfinite(dt_scatter) else 0.0
@@ -886,7 +875,6 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
     if dt_scatter is not None and math.isfinite(dt_scatter):
         comp["record_to_record"] = (abs(dldt) * dt_scatter
                                     * math.sqrt(1.0 + 1.0 / max(1, n_replicates)))
-    scatter = curve.line_scatter(dt)
     if math.isfinite(scatter) or math.isfinite(cross_scatter):
         notes = notes + ("calibrated size read on a robust (Theil-Sen) line through the four "
                          "simulated points next to the solution, not interpolated through "
