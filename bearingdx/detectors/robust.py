@@ -554,6 +554,12 @@ HALVES_TOLERANCE = 0.1
 HALVES_REFUSE = 0.5
 
 
+def _insignificant(diff: float, se: float, ref: float) -> bool:
+    """A difference (s) within ``HALVES_Z`` of its standard error ``se`` or within
+    ``HALVES_TOLERANCE`` of the interval ``ref`` (s): not acted on."""
+    return diff <= HALVES_Z * se or diff <= HALVES_TOLERANCE * ref
+
+
 def halves_gate(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray
                 ) -> tuple[str, float]:
     """Whether the odd- and even-pass intervals ``half_dt`` (s, :func:`split_half_dt`)
@@ -568,7 +574,7 @@ def halves_gate(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray
         return "", 0.0
     diff = abs(a - b)
     se = 2.0 * float(np.std(per_pass, ddof=1)) / math.sqrt(per_pass.size)
-    if diff <= HALVES_Z * se or diff <= HALVES_TOLERANCE * dt:
+    if _insignificant(diff, se, dt):
         return "", 0.0
     if diff > HALVES_REFUSE * dt:
         return (f"the odd and the even passes give entry-exit intervals of {a * 1e3:.3g} and "
@@ -602,13 +608,13 @@ def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarr
     m = 0.5 * (a + b)
     s = float(np.std(per_pass, ddof=1))
     se_diff = 2.0 * s / math.sqrt(per_pass.size)
-    if abs(a - b) > max(HALVES_Z * se_diff, HALVES_TOLERANCE * m):
+    if not _insignificant(abs(a - b), se_diff, m):
         return math.nan, ""
     if entry_resolution_gate(m, band_e):
         return math.nan, ""
     se_full = math.sqrt(2.0) * s / math.sqrt(per_pass.size)
     off = abs(dt - m)
-    if off <= HALVES_Z * se_full or off <= HALVES_TOLERANCE * m:
+    if _insignificant(off, se_full, m):
         return math.nan, ""
     return m, (f"the full average gives an entry-exit interval of {dt * 1e3:.4g} ms, but the "
                f"odd and the even passes agree on {a * 1e3:.4g} and {b * 1e3:.4g} ms "
