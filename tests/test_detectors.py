@@ -489,3 +489,45 @@ def test_measured_period_counts_passes_from_gaps_so_slip_is_kept():
         assert abs(got / true - 1) < 2e-4, (slip, got, true)
         assert got >= nominal * (1 - 2e-4)
     assert math.isnan(measured_period(np.array([0.1, np.nan, 0.2]), nominal))
+
+
+def test_two_groups_tells_two_events_from_one_noisy_one():
+    from bearingdx.detectors.robust import MIXTURE_D, MIXTURE_MIN_PASSES, two_groups
+
+    rng = np.random.default_rng(11)
+    # one Gaussian sample: its best split stays below the threshold (Ashman's D of a split
+    # normal: two half-normals, D = sqrt(2) 2 sqrt(2/pi) / sqrt(2 (1 - 2/pi)) ~ 2.66)
+    d = [two_groups(rng.normal(2e-3, 0.1e-3, 40))[2] for _ in range(200)]
+    assert np.median(d) == pytest.approx(2.66, abs=0.35)
+    assert max(d) < MIXTURE_D
+    # two tight groups 0.8 ms apart (a lobe), sigma 0.05 ms: split exactly there, with
+    # D = sqrt(2) 0.8 / sqrt(2 x 0.05^2) = 16
+    a, b = rng.normal(1.7e-3, 0.05e-3, 16), rng.normal(2.5e-3, 0.05e-3, 12)
+    lo, hi, dd = two_groups(np.concatenate([b, a]))
+    assert lo.size == 16 and hi.size == 12 and lo.max() < hi.min()
+    assert dd == pytest.approx(16.0, rel=0.25)
+    assert MIXTURE_MIN_PASSES <= 28
+
+
+def test_entry_lobe_mixture_takes_the_first_lobe_when_the_average_took_a_later_one():
+    from bearingdx.detectors.robust import entry_lobe_mixture
+
+    rng = np.random.default_rng(12)
+    band = (512.0, 2133.0)  # 1/B = 0.62 ms
+    early = rng.normal(2.58e-3, 0.08e-3, 12)  # passes that timed the first lobe
+    late = rng.normal(1.71e-3, 0.08e-3, 16)  # one beat (0.87 ms) later
+    per_pass = np.concatenate([late, early, [math.nan]])
+    m, cut, why = entry_lobe_mixture(per_pass, 1.72e-3, band)
+    assert m == pytest.approx(np.median(early)) and "two lobes" in why
+    assert late.max() < cut < early.min()
+    # the average already on the first lobe: nothing to correct
+    assert entry_lobe_mixture(per_pass, 2.6e-3, band)[2] == ""
+    # groups closer than the entry band's resolution are not two events
+    close = np.concatenate([late, late + 0.5e-3])
+    assert entry_lobe_mixture(close, 1.72e-3, band)[2] == ""
+    # a few passes on another lobe are noise (< 25 %), and one noisy group is no mixture
+    few = np.concatenate([rng.normal(1.71e-3, 0.08e-3, 40), early[:5]])
+    assert entry_lobe_mixture(few, 1.72e-3, band)[2] == ""
+    assert entry_lobe_mixture(rng.normal(2e-3, 0.3e-3, 60), 1.7e-3, band)[2] == ""
+    # too few passes to tell
+    assert entry_lobe_mixture(np.concatenate([late[:8], early[:6]]), 1.72e-3, band)[2] == ""

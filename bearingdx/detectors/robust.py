@@ -36,6 +36,10 @@ Method
    full average lies beyond 3 standard errors and 10 % from their mean, the full average
    locked on another lobe and the halves' mean is the interval
    (:func:`halves_consensus`, ``extra["halves_consensus"]``, a warning).
+7. When the per-pass intervals form two tight groups further apart than the entry band
+   resolves (the passes timed two lobes of the entry's response) and the average sits on
+   the shorter one, the interval is the longer group's: the entry is the first lobe
+   (:func:`entry_lobe_mixture`, ``extra["entry_lobe_mixture"]``, a warning).
 
 Timing errors against the model's kinematic ground truth (entry at the leading edge, exit at
 re-contact): docs/diagnosis.md, "Entry/exit detection and sizing".
@@ -623,6 +627,72 @@ def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarr
                f"that neither half shows; the halves' mean {m * 1e3:.4g} ms is used")
 
 
+def two_groups(v: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The best split of the values ``v`` into a low and a high group (least within-group
+    sum of squares, each group >= 2 values) and Ashman's D of the split,
+    sqrt(2) |m_high - m_low| / sqrt(s_low^2 + s_high^2): how far apart the groups are in
+    units of their own spread. The best split of one Gaussian sample already gives D ~ 2.7
+    (2.1-3.6 on the per-pass intervals of our campaign records, up to ~6 on 20 values by
+    chance: ``MIXTURE_D``); two separate events give far more."""
+    v = np.sort(np.asarray(v, dtype=float))
+    n = v.size
+    if n < 4:
+        return v, v[:0], 0.0
+    k = np.arange(2, n - 1)
+    c1, c2 = np.cumsum(v), np.cumsum(v**2)
+    ss_lo = c2[k - 1] - c1[k - 1] ** 2 / k
+    ss_hi = (c2[-1] - c2[k - 1]) - (c1[-1] - c1[k - 1]) ** 2 / (n - k)
+    j = int(k[np.argmin(ss_lo + ss_hi)])
+    lo, hi = v[:j], v[j:]
+    spread = math.sqrt(lo.var() + hi.var())
+    d = math.sqrt(2.0) * (hi.mean() - lo.mean()) / max(spread, 1e-300)
+    return lo, hi, float(d)
+
+
+#: Ashman's D beyond which the per-pass intervals are two groups, not one noisy one
+#: (:func:`two_groups`). One Gaussian sample split in two, the smaller part >= 25 %, gives a
+#: median D of 3.1 and a 99.9th percentile of 5.7 at 20 values, 4.1 at 40 (3000 draws
+#: each; Student t3 samples less), so at >= ``MIXTURE_MIN_PASSES`` values a D of 6 is two
+#: events.
+MIXTURE_D = 6.0
+MIXTURE_MIN_PASSES = 20
+#: The smaller group must hold at least this fraction of the passes: a handful of passes
+#: picking another lobe is pass-to-pass noise, which the 5-MAD rule already handles.
+MIXTURE_FRACTION = 0.25
+
+
+def entry_lobe_mixture(per_pass: np.ndarray, dt: float, band_e: tuple[float, float]
+                       ) -> tuple[float, float, str]:
+    """The entry of a record whose passes time two different lobes of it.
+
+    The entry's response in a narrow, low entry band can ring in lobes (beating modes) of
+    similar height, so each pass's own pick (the half height of its largest rise) lands on
+    the first or a later lobe by noise, and the per-pass intervals ``per_pass`` (s) form
+    two tight groups one lobe apart (:func:`two_groups` over >= ``MIXTURE_MIN_PASSES``
+    passes, D >= ``MIXTURE_D``, the smaller >= ``MIXTURE_FRACTION`` of the passes, further
+    apart than the entry band's resolution 1 / B of ``band_e`` (Hz), so two events). The
+    entry is where the de-stressing starts, the *first* lobe: the longer group. When the
+    averaged interval ``dt`` (s) sits on the shorter group, the average was timed on a
+    later lobe. Returns (the longer group's median interval, the boundary between the
+    groups (s; passes below it timed the later lobe), warning) then, else (NaN, NaN, '')."""
+    v = per_pass[np.isfinite(per_pass)]
+    if v.size < MIXTURE_MIN_PASSES or not math.isfinite(dt):
+        return math.nan, math.nan, ""
+    lo, hi, d = two_groups(v)
+    sep = float(np.median(hi) - np.median(lo))
+    if (d < MIXTURE_D or min(lo.size, hi.size) < MIXTURE_FRACTION * v.size
+            or sep < 1.0 / (band_e[1] - band_e[0])
+            or abs(dt - np.median(lo)) >= abs(dt - np.median(hi))):
+        return math.nan, math.nan, ""
+    m = float(np.median(hi))
+    return m, 0.5 * (lo.max() + hi.min()), (
+        f"the passes time the entry on two lobes {sep * 1e3:.3g} ms apart ({hi.size} give "
+        f"{m * 1e3:.4g} ms, {lo.size} give {np.median(lo) * 1e3:.4g} ms; Ashman's D {d:.1f}) "
+        f"and the average was timed on the later one: the entry is the first lobe (the "
+        f"de-stressing starts there), so the interval is {m * 1e3:.4g} ms, the median of the "
+        "passes that timed it")
+
+
 def entry_resolution_gate(dt: float, band_e: tuple[float, float]) -> str:
     """'' when an entry ``dt`` (s) before the exit can be told from the exit in the entry
     band ``band_e`` (Hz): a zero-phase band-limited envelope of width B smears an impulse
@@ -993,6 +1063,16 @@ class RobustDetector(DetectorBase):
                     f"{half_dt[1] * 1e3:.4g} ms, further apart than their scatter allows: "
                     f"the events are not pinned to better than +-{amb * 1e3:.2g} ms, which "
                     "is the interval's standard error here")
+        mixture = False
+        if not rejected and not exit_rejected:
+            d = t_exit - t_entry
+            m_e, cut, why = entry_lobe_mixture(d, dt_avg, band_e)
+            if why:
+                warnings.append(why)
+                late = np.isfinite(d) & (d < cut)
+                t_entry[late] = np.nan
+                conf[late] = 0.0
+                dt_avg, dt_se, consensus, mixture = m_e, None, False, True
         if t_exit.size < 10:
             warnings.append(f"only {t_exit.size} ball passes: the spread is poorly known")
         period = measured_period(t_exit, T)
@@ -1010,5 +1090,5 @@ class RobustDetector(DetectorBase):
                    "impulse_check_band_hz": band_i, "impulse_ratio": ratio_i,
                    "average_impulse": pw_i,
                    "split_half_entry_sigma": halves, "split_half_dt_s": half_dt,
-                   "halves_consensus": consensus},
+                   "halves_consensus": consensus, "entry_lobe_mixture": mixture},
         )
