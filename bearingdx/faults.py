@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -328,6 +328,121 @@ def comb_explanation(
     return best
 
 
+#: shaft sub-harmonic combs tested for looseness: fr / q for these q, on the first
+#: ``_LOOSE_TEETH`` orders j fr / q with j coprime to q (docs/diagnosis.md, "Looseness")
+_LOOSE_QS = (2, 3, 4)
+_LOOSE_TEETH = 4
+#: a comb line is narrow when its peak stands above the mean of the bins 3..8 away on each
+#: side (outside the Hann main lobe, +-2 bins, so uncorrelated with the peak) by the same
+#: false-alarm level as above the 81-bin median floor; a broad hump raises those bins too
+_RING = (3, 8)
+#: teeth closer than this many bins cannot be told apart from their neighbours' rings
+_LOOSE_MIN_SPACING_BINS = 10
+
+
+def _binom_tail(k_total: int, m: int, u: float) -> float:
+    """Pr(at least ``m`` of ``k_total`` independent uniform p-values are <= ``u``)."""
+    return float(sum(math.comb(k_total, k) * u**k * (1 - u) ** (k_total - k)
+                     for k in range(m, k_total + 1)))
+
+
+def looseness_comb(
+    P: np.ndarray, R: np.ndarray, df: float, fr: float, q: int, *, enbw: float = 1.5,
+    avoid: Sequence[tuple[float, float]] = (), n_teeth: int = _LOOSE_TEETH,
+) -> dict[str, Any] | None:
+    """Test for a shaft sub-harmonic comb ``j fr / q`` (looseness, rub) in an SES.
+
+    Teeth: the first ``n_teeth`` orders ``j`` coprime to ``q`` (q = 2: j = 1, 3, 5, 7; q = 3:
+    1, 2, 4, 5) whose search window ``j fr / q +- (2 bins + 0.2 %)`` does not overlap an
+    ``avoid`` interval (the fault lines under test must not testify for their own
+    explanation; the next order is taken instead). Each tooth is the largest bin of its
+    window (``w`` bins) and must be a *narrow line*: its p-value is the larger of
+
+    * ``p_floor``: the window maximum of ``R`` (power over the 81-bin running median, the
+      chi-square-2 statistic of :func:`identify_fault`), ``_family_pvalue(R, w)``, and
+    * ``p_line``: the peak power over the mean of the bins 3..8 away on each side (outside
+      the Hann main lobe; fewer when the teeth are closer), whose null is exact for
+      exponential bins, ``Pr(P > t mean) = (1 + t / n)^-n`` with ``n`` the ring bins over the
+      window's ENBW (adjacent Hann bins are correlated), times ``w`` (Bonferroni).
+
+    A broad hump (slip, non-stationarity: 3-5 Hz in our model's SES) lifts the ring with the
+    peak and fails ``p_line``; one strong line fails the comb rule. Comb p-value (several
+    orders are demanded): with ``p_(m)`` the m-th smallest of the K tooth p-values,
+    ``min_{m >= 2} Pr(Bin(K, p_(m)) >= m)`` times ``K - 1`` (Bonferroni over m) - exact for
+    independent teeth under the null. The teeth with ``p <= p_(m*)`` of the minimising m are
+    the orders reported present.
+
+    Returns None when the comb cannot be tested here (teeth closer than
+    ``_LOOSE_MIN_SPACING_BINS`` bins, or fewer than 3 teeth inside the spectrum); else a
+    dict with ``q``, ``fundamental_hz``, ``orders``, ``tooth_ratios``, ``tooth_pvalues``,
+    ``p_value``, ``hit_orders`` and ``tooth_level`` (median tooth ratio to the floor).
+    """
+    fc = fr / q
+    sp = fc / df
+    if sp < _LOOSE_MIN_SPACING_BINS:
+        return None
+    ring_out = min(_RING[1], int(sp) - 6)
+    nP = P.size
+    js: list[int] = []
+    j = 0
+    while len(js) < n_teeth:
+        j += 1
+        if math.gcd(j, q) != 1:
+            continue
+        c = j * fc
+        tol = 2 * df + 0.002 * c
+        if c + tol + (ring_out + 3) * df >= nP * df:
+            break
+        if any(c + tol >= a and c - tol <= b for a, b in avoid):
+            continue
+        js.append(j)
+    if len(js) < 3:
+        return None
+    jj = np.asarray(js, dtype=float)
+    c = jj * fc
+    tol = 2 * df + 0.002 * c
+    i0 = np.maximum(np.ceil((c - tol) / df).astype(int), 1)
+    i1 = np.floor((c + tol) / df).astype(int)
+    w = i1 - i0 + 1
+    width = int(w.max())
+    idx = i0[:, None] + np.arange(width)[None, :]
+    vals = np.where(idx <= i1[:, None], P[np.minimum(idx, nP - 1)], -np.inf)
+    k = i0 + np.argmax(vals, axis=1)
+    offs = np.r_[-np.arange(_RING[0], ring_out + 1)[::-1], np.arange(_RING[0], ring_out + 1)]
+    ring = P[np.clip(k[:, None] + offs[None, :], 0, nP - 1)].mean(axis=1)
+    n_eff = offs.size / max(enbw, 1.0)
+    t_line = P[k] / np.maximum(ring, 1e-300)
+    p_line = np.minimum(1.0, w * (1.0 + t_line / n_eff) ** (-n_eff))
+    r_floor = R[k]
+    p_floor = np.array([_family_pvalue(float(r), int(n)) for r, n in zip(r_floor, w, strict=True)])
+    p = np.maximum(p_floor, p_line)
+    ps = np.sort(p)
+    K = ps.size
+    tails = [_binom_tail(K, m, float(ps[m - 1])) for m in range(2, K + 1)]
+    m_best = 2 + int(np.argmin(tails))
+    p_comb = min(1.0, (K - 1) * min(tails))
+    hit = p <= ps[m_best - 1]
+    return {"q": q, "fundamental_hz": fc, "orders": js,
+            "frequencies_hz": [float(v) for v in k * df],
+            "tooth_ratios": [float(v) for v in r_floor],
+            "line_ratios": [float(v) for v in t_line],
+            "tooth_pvalues": [float(v) for v in p], "window_bins": [int(v) for v in w],
+            "p_value": float(p_comb),
+            "hit_orders": [int(v) for v, h in zip(js, hit, strict=True) if h],
+            "tooth_level": float(np.median(r_floor))}
+
+
+def _looseness_text(lc: dict[str, Any], where: str) -> str:
+    """Why fractional shaft orders of ``lc["q"]`` are looseness lines (for the evidence)."""
+    if lc.get("test") == "single line":
+        orders = ",".join(str(j) for j in lc["hit_orders"])
+        return (f"shaft sub-harmonic fr/{lc['q']} line at order {orders} present "
+                f"(looseness) {where}")
+    orders = ",".join(str(j) for j in lc["hit_orders"])
+    return (f"shaft sub-harmonic comb fr/{lc['q']} at orders {orders} present (looseness) "
+            f"{where}")
+
+
 @dataclass(frozen=True)
 class FaultIdentification:
     """Outcome of :func:`identify_fault`.
@@ -335,7 +450,9 @@ class FaultIdentification:
     ``fault`` is ``"outer" | "inner" | "ball" | "none"``; ``confidence`` in [0, 1] (for
     "none" the family-wise p-value of the strongest candidate evidence, i.e. how well noise
     alone explains it); ``detected_frequency_hz`` the measured fundamental of the winning
-    fault line (slip included) or None; ``evidence`` one dict per examined line.
+    fault line (slip included) or None; ``evidence`` one dict per examined line;
+    ``subharmonics`` the single-line sub-harmonic tests and ``looseness`` the shaft
+    sub-harmonic comb tests (:func:`looseness_comb`), one per q, with whether q is present.
     """
 
     fault: str
@@ -350,6 +467,7 @@ class FaultIdentification:
     warnings: list[str] = field(default_factory=list)
     combs: dict[str, Any] = field(default_factory=dict)
     subharmonics: list[dict[str, Any]] = field(default_factory=list)
+    looseness: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _ratio_at(P: np.ndarray, idx: np.ndarray, floor: float) -> np.ndarray:
@@ -375,6 +493,7 @@ def identify_fault(
     comb_alpha: float = 0.01,
     comb_min_fundamental: float | None = None,
     known_combs: Sequence[tuple[float, float]] = (),
+    known_subharmonics: Mapping[int, str] | None = None,
 ) -> FaultIdentification:
     """Identify outer / inner / ball / none from an (squared) envelope spectrum.
 
@@ -395,8 +514,9 @@ def identify_fault(
     4b. Competing periodicities (``comb_test``): a harmonic that is the n-th (n >= 2) tooth
        of a comb that is significant on its own teeth (:func:`comb_explanation`) counts only
        when it exceeds the comb's local tooth level by the threshold of ``pfa`` over
-       ``n_harmonics`` lines; its sidebands follow it. A line at a fractional shaft order of
-       a shaft sub-harmonic present in the SES is treated like a shaft harmonic.
+       ``n_harmonics`` lines; its sidebands follow it. A line at a fractional shaft order
+       ``p/q fr`` of a shaft sub-harmonic q present (looseness, below) is treated like a
+       shaft harmonic unless it exceeds the q comb's median tooth here by that same margin.
     5. Explaining away: the winner's harmonics and their +-1, +-2 modulation sidebands (with
        their jitter-broadened skirts) are replaced by the floor and the other faults are
        re-examined; one still eligible is reported as a combined fault / ambiguity.
@@ -428,8 +548,10 @@ def identify_fault(
     comb_test : bool
         Run the competing-comb test (:func:`comb_explanation`) on every fault with a
         detected harmonic, and treat fractional shaft orders ``p/q fr`` as looseness lines when
-        the ``fr / q`` sub-harmonics (q = 2, 3, 4) are present in the SES (each of the 5 lines
-        ``j fr / q`` tested at ``sideband_pfa / 5``).
+        a shaft sub-harmonic q (q = 2, 3, 4) is present: its comb of narrow lines
+        ``j fr / q`` passes :func:`looseness_comb` at ``comb_alpha / 3`` here, or one of the
+        5 lines ``j fr / q`` below fr is a narrow line at ``sideband_pfa / 5`` here, or q is in
+        ``known_subharmonics``.
     comb_alpha : float
         Family-wise level of the comb test over the orders tried.
     comb_min_fundamental : float, optional
@@ -437,6 +559,10 @@ def identify_fault(
     known_combs : sequence of (fundamental_hz, sigma_hz)
         Combs established elsewhere (another band of the same record); a line on one of them
         is judged against its teeth in this spectrum.
+    known_subharmonics : mapping q -> str, optional
+        Shaft sub-harmonics established elsewhere (another band of the same record, see
+        :func:`diagnose`), with the reason shown in the evidence; their fractional orders
+        are judged against the comb's teeth in this spectrum.
     """
     if not 0 <= slip < 0.2:
         raise ParameterError(f"slip must be a fraction in [0, 0.2), got {slip}")
@@ -498,24 +624,52 @@ def identify_fault(
     # shaft sub-harmonics (mechanical looseness, rub: fr / 2, fr / 3, fr / 4) present in the
     # SES: a fault line at a fractional shaft order p / q of a present q is a looseness line,
     # like the integer shaft harmonics (an fr / 2 comb with its 3rd-order sidebands is
-    # indistinguishable from a BPFO at 3.5 fr)
-    subsync: list[int] = []
+    # indistinguishable from a BPFO at 3.5 fr), unless it stands above the comb's teeth
+    subsync: dict[int, dict[str, Any]] = {}  # q -> reason, median tooth ratio here
     subsync_lines: list[dict[str, Any]] = []
+    loose_tests: list[dict[str, Any]] = []
+    known_sub = dict(known_subharmonics or {})
     if comb_test:
         R0 = _ratio_array(P)
-        cand_sub = [(q, jq) for q in (2, 3, 4) for jq in range(1, q) if math.gcd(jq, q) == 1]
-        for q, jq in cand_sub:
-            c = jq * freqs.fr / q
-            tol = 2 * df + 0.002 * c
-            i0, i1 = max(int(np.ceil((c - tol) / df)), 1), int(np.floor((c + tol) / df))
-            if i1 < i0 or i1 >= R0.size:
+        # the fault lines under test never testify for their own explanation
+        avoid = [(c - w, c + w) for rows in plan.values() for _h, c, w, _fl in rows]
+        n_single = sum(1 for q in _LOOSE_QS for jq in range(1, q) if math.gcd(jq, q) == 1)
+        a_single = sideband_pfa / n_single
+        a_comb = comb_alpha / len(_LOOSE_QS)
+        for q in _LOOSE_QS:
+            lc = looseness_comb(P, R0, df, freqs.fr, q, enbw=spectrum.enbw, avoid=avoid)
+            if lc is None:
+                loose_tests.append({"q": q, "testable": False,
+                                    "established_elsewhere": known_sub.get(q)})
+                if q in known_sub:
+                    subsync[q] = {"reason": known_sub[q], "level": float("nan")}
                 continue
-            r = float(R0[i0:i1 + 1].max())
-            t_sub = _window_threshold(sideband_pfa / len(cand_sub), i1 - i0 + 1)
-            subsync_lines.append({"q": q, "j": jq, "frequency_hz": c, "ratio": r,
-                                  "threshold": t_sub, "present": r > t_sub})
-            if r > t_sub and q not in subsync:
-                subsync.append(q)
+            singles = []
+            for jq, fj, rj, pj, w_j in zip(lc["orders"], lc["frequencies_hz"],
+                                           lc["tooth_ratios"], lc["tooth_pvalues"],
+                                           lc["window_bins"], strict=True):
+                if jq > q:
+                    break
+                subsync_lines.append({"q": q, "j": jq, "frequency_hz": fj, "ratio": rj,
+                                      "threshold": _window_threshold(a_single, w_j),
+                                      "p_value": pj, "present": bool(pj < a_single)})
+                if pj < a_single:
+                    singles.append(jq)
+            comb_here = lc["p_value"] < a_comb
+            loose_tests.append({**lc, "testable": True, "alpha": a_comb,
+                                "present_here": bool(comb_here),
+                                "single_line_orders": singles,
+                                "established_elsewhere": known_sub.get(q)})
+            if comb_here:
+                reason = _looseness_text(lc, "in this band")
+            elif singles:
+                reason = _looseness_text({"q": q, "hit_orders": singles, "test": "single line"},
+                                         "in this band")
+            elif q in known_sub:
+                reason = known_sub[q]
+            else:
+                continue
+            subsync[q] = {"reason": reason, "level": lc["tooth_level"]}
     # a harmonic on an established comb must stand above the comb's typical tooth by the
     # threshold of pfa over the harmonics tested (the comb is the floor there)
     t_margin = 10 ** (detection_threshold_db(pfa, n_harmonics) / 10)
@@ -541,9 +695,17 @@ def identify_fault(
             ratio = P[j] / fl
             k = round(f[j] / freqs.fr)
             shaft = k >= 1 and abs(f[j] - k * freqs.fr) <= 2 * df + 0.002 * f[j]
-            sub_q = next((q for q in subsync if round(f[j] * q / freqs.fr) % q
-                          and abs(f[j] - round(f[j] * q / freqs.fr) * freqs.fr / q)
-                          <= 2 * df + 0.002 * f[j]), None)
+            sub_q, sub_why, above = None, None, None
+            for q, info in subsync.items():
+                p_q = round(f[j] * q / freqs.fr)
+                if not p_q % q or abs(f[j] - p_q * freqs.fr / q) > 2 * df + 0.002 * f[j]:
+                    continue
+                # a looseness tooth stands no higher than the comb's teeth allow
+                if math.isfinite(info["level"]) and ratio > t_margin * info["level"]:
+                    above = q
+                    continue
+                sub_q, sub_why = q, info["reason"]
+                break
             shaft = shaft or sub_q is not None
             lines.append({
                 "fault": FAULT_NAMES[name], "line": f"{h}x{name.upper()}", "kind": "harmonic",
@@ -553,6 +715,9 @@ def identify_fault(
                 "prominence_db": _db(ratio),
                 "threshold_db": thr_db, "detected": bool(ratio > thr and not shaft),
                 "shaft_harmonic": bool(shaft), "shaft_subharmonic": sub_q,
+                **({"looseness": sub_why} if sub_q is not None else {}),
+                **({"above_subharmonic_comb": above} if above is not None and sub_q is None
+                   else {}),
             })
         mod = _MOD[name]
         fm = freqs[mod] * (s_est if mod == "ftf" else 1.0)
@@ -731,17 +896,16 @@ def identify_fault(
             )
     for e in evidence:
         if e["kind"] == "harmonic" and e.get("shaft_subharmonic") and e["ratio"] > thr:
-            q = e["shaft_subharmonic"]
             warnings.append(
                 f"{e['line']} at {e['frequency_hz']:.2f} Hz is a fractional shaft order "
-                f"({e['frequency_hz'] / freqs.fr:.2f} fr) and fr / {q} sub-harmonics are "
-                "present (looseness?): not counted as bearing evidence"
+                f"({e['frequency_hz'] / freqs.fr:.2f} fr) and {e['looseness']}: not counted "
+                "as bearing evidence"
             )
     if not eligible:
         stat = max([results[n]["stat"] for n in active] + [0.0])
         return FaultIdentification(
             "none", _family_pvalue(stat, max(n_fund, 1)), None, evidence, thr_db, pfa, n_total,
-            scores, None, warnings, combs, subsync_lines,
+            scores, None, warnings, combs, subsync_lines, loose_tests,
         )
     win = max(eligible, key=lambda n: results[n]["score"])
     wres = results[win]
@@ -770,7 +934,7 @@ def identify_fault(
         )
     return FaultIdentification(
         FAULT_NAMES[win], float(min(max(conf, 0.0), 1.0)), wres["f"], evidence, thr_db, pfa,
-        n_total, scores, float(wres["slip"]), warnings, combs, subsync_lines,
+        n_total, scores, float(wres["slip"]), warnings, combs, subsync_lines, loose_tests,
     )
 
 
@@ -1091,13 +1255,25 @@ def diagnose(
                     fc = cb["fitted_fundamental_hz"]
                     known.setdefault(round(fc, 3), (fc, cb["fundamental_sigma_hz"]))
         known_list = sorted(known.values())
+        # shaft sub-harmonic combs (looseness) likewise: present in the record when their comb
+        # passes in any band at comb_alpha / n_q / n_bands (a single line never suffices here)
+        record_subs: dict[int, tuple[float, str]] = {}
+        for b, _, id_b in first:
+            for lt in id_b.looseness:
+                if lt.get("testable") and lt["p_value"] < lt["alpha"] / len(cands) and (
+                        lt["q"] not in record_subs or lt["p_value"] < record_subs[lt["q"]][0]):
+                    record_subs[lt["q"]] = (lt["p_value"], _looseness_text(
+                        lt, f"in band {b[0]:.0f}-{b[1]:.0f} Hz (p = {lt['p_value']:.1e}, "
+                            f"pooled over {len(cands)} bands)"))
+        known_sub = {q: why for q, (_, why) in sorted(record_subs.items())}
         best = None
         for k, (b, es_b, id_b) in enumerate(first):
-            if known_list and comb_test and id_b.fault != "none":
+            if (known_list or known_sub) and comb_test and id_b.fault != "none":
                 check_cancel(cancel)
                 report(progress, 0.85 + 0.05 * k / len(first), "combs")
                 id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics,
-                                      pfa=pfa_band, known_combs=known_list, **comb_opts)
+                                      pfa=pfa_band, known_combs=known_list,
+                                      known_subharmonics=known_sub, **comb_opts)
             key = (id_b.fault != "none", id_b.scores.get(_KEY[id_b.fault], 0.0)
                    if id_b.fault != "none" else -id_b.confidence)
             if best is None or key > best[0]:
@@ -1111,13 +1287,16 @@ def diagnose(
                       "min_bandwidth_hz": float(min_bandwidth), "band_hz": list(band_hz),
                       "pfa_per_band": pfa_band,
                       "record_combs_hz": [c[0] for c in known_list],
+                      "record_subharmonics": [{"q": q, "reason": why}
+                                              for q, why in known_sub.items()],
                       "kurtogram_band_hz": [kg_sel.low, kg_sel.high],
                       "kurtogram_value": kg_sel.value, "kurtogram_nlevel": kg.nlevel,
                       "kurtogram_estimator": kurtogram_estimator,
                       "rule": "1/3-binary tree bands >= min_bandwidth; SES of each tested at "
                               "pfa / n_bands (Bonferroni); strongest fault evidence wins; "
                               "combs significant in any band (alpha / n_orders / n_bands) are "
-                              "applied to every band"})
+                              "applied to every band, and so are shaft sub-harmonic combs "
+                              "(looseness) significant in any band (comb_alpha / 3 / n_bands)"})
     elif isinstance(band, str):
         nlevel = tree_depth()
         if band == "kurtogram":
@@ -1161,7 +1340,14 @@ def diagnose(
                                "between-teeth positions, alpha / n_orders) counts only if it "
                                "exceeds the comb's median tooth by the pfa threshold over "
                                "n_harmonics lines",
-                  "combs": ident.combs, "shaft_subharmonics": ident.subharmonics})
+                  "looseness_rule": "fractional shaft orders p/q fr (q = 2, 3, 4) are not "
+                                    "bearing evidence when q is present - its comb of narrow "
+                                    "lines j fr/q (4 orders, j coprime to q) at comb_alpha / 3, "
+                                    "a narrow line j fr/q < fr at 0.01 / 5, or the comb in "
+                                    "another band - unless the line exceeds the comb's median "
+                                    "tooth by the pfa threshold over n_harmonics lines",
+                  "combs": ident.combs, "shaft_subharmonics": ident.subharmonics,
+                  "looseness_combs": ident.looseness})
     warnings.extend(ident.warnings)
     report(progress, 1.0, "done")
     return Diagnosis(
