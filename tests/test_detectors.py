@@ -531,3 +531,25 @@ def test_entry_lobe_mixture_takes_the_first_lobe_when_the_average_took_a_later_o
     assert entry_lobe_mixture(rng.normal(2e-3, 0.3e-3, 60), 1.7e-3, band)[2] == ""
     # too few passes to tell
     assert entry_lobe_mixture(np.concatenate([late[:8], early[:6]]), 1.72e-3, band)[2] == ""
+
+
+def test_robust_refuses_an_interval_from_a_handful_of_the_passes():
+    # a 1 s record holds ~71 passes but only 7 show the double impact (elsewhere noise of the
+    # same level): too few to check against each other (odd/even halves of 3-4 passes), so
+    # the interval is not measured; the same impacts in every pass are
+    from bearingdx.detectors.robust import SPARSE_PASSES
+
+    fs, rpm, dt = 48000, 1200, 1.0e-3
+    ctx = _ctx(rpm, fs)
+    T = ctx.fault_period
+    a = double_impact_signal(fs, 1.0, T, dt, snr_db=10, seed=7, t0=0.01)
+    noise = np.random.default_rng(8).standard_normal(a.signal.size) * np.std(a.signal[:200])
+    t = np.arange(a.signal.size) / fs
+    k = np.floor((t - a.t_exit[0] + 0.5 * T) / T).astype(int)
+    x = np.where(np.isin(k, [3, 12, 21, 30, 40, 50, 60]), a.signal, noise)
+    hits = get_detector("robust").detect(x, fs, ctx)
+    assert hits.t_exit.size < SPARSE_PASSES and math.isnan(hits.dt_best)
+    assert "expected exit impulses" in hits.extra["exit_rejected_reason"]
+    assert not size_detections(hits, bearing=BEARING, fs=fs, rpm=rpm).resolvable
+    full = get_detector("robust").detect(a.signal, fs, ctx)
+    assert full.dt_best == pytest.approx(dt, abs=_tol(dt, fs))

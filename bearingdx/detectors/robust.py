@@ -545,6 +545,11 @@ def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
     return out[0], out[1]
 
 
+#: Fewest exit impulses a record that holds at least twice as many passes must show for its
+#: interval to be measured: the halves (:func:`split_half_dt`, :func:`halves_gate`) then
+#: average >= 5 passes each, and the per-pass spread is known to ~25 % (1 / sqrt(2 (n-1))).
+SPARSE_PASSES = 10
+
 #: Significance (in standard errors of their difference) beyond which the odd- and
 #: even-pass intervals disagree (3 sigma: a two-sided false alarm of ~0.3 % for Gaussian
 #: pass-to-pass noise).
@@ -782,6 +787,16 @@ class RobustDetector(DetectorBase):
                 warnings.append(f"only {peaks.size} of ~{expected:.0f} exit impulses stand "
                                 "clear of the floor: passes located by period tracking")
                 peaks = tracked
+        sparse = ""
+        if peaks.size < min(0.5 * expected, SPARSE_PASSES):
+            # a record holding many passes of which a handful clear the floor: those are
+            # where noise added to a weak impulse, and the odd/even halves (a few passes
+            # each) cannot check what their average timed
+            sparse = (f"only {peaks.size} of ~{expected:.0f} expected exit impulses stand "
+                      "clear of the noise floor and period tracking finds no steady train: "
+                      f"fewer than {SPARSE_PASSES} passes cannot be checked against each "
+                      "other (odd and even halves), so the interval is not measured (a "
+                      "longer record, or a band where the impacts stand out)")
         if peaks.size < p["min_passes"]:
             raise ParameterError(
                 f"robust detector: found {peaks.size} exit impulses in {band_x[0]:.0f}-"
@@ -1037,6 +1052,7 @@ class RobustDetector(DetectorBase):
         if not rejected:
             d = t_exit - t_entry
             exit_rejected, amb = halves_gate(dt_avg, half_dt, d[np.isfinite(d)])
+            exit_rejected = sparse or exit_rejected
             if not exit_rejected and amb == 0:
                 m_h, why = halves_consensus(dt_avg, half_dt, d[np.isfinite(d)], band_e)
                 if why:
