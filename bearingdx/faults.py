@@ -370,7 +370,13 @@ def looseness_comb(
     orders are demanded): with ``p_(m)`` the m-th smallest of the K tooth p-values,
     ``min_{m >= 2} Pr(Bin(K, p_(m)) >= m)`` times ``K - 1`` (Bonferroni over m) - exact for
     independent teeth under the null. The teeth with ``p <= p_(m*)`` of the minimising m are
-    the orders reported present.
+    the orders reported present. ``fundamental_pvalue``: the tooth p-value of the
+    sub-harmonic ``fr / q`` itself (j = 1); the caller demands that it pass the comb's level
+    too (an impact train at fr / q puts its fundamental into the SES as strongly as its
+    harmonics, whereas a fault's shaft-rate sidebands ``h f0 +- k fr``, which land on half
+    orders when ``f0`` does, decay away from the carrier and are weakest that far below it:
+    our model's inner-race record at 5.46 fr shows 0.4, 3.6, 18, 98 x the floor at
+    0.5, 1.5, 2.5, 6.5 fr).
 
     Returns None when the comb cannot be tested here (teeth closer than
     ``_LOOSE_MIN_SPACING_BINS`` bins, or fewer than 3 teeth inside the spectrum); else a
@@ -429,7 +435,27 @@ def looseness_comb(
             "tooth_pvalues": [float(v) for v in p], "window_bins": [int(v) for v in w],
             "p_value": float(p_comb),
             "hit_orders": [int(v) for v, h in zip(js, hit, strict=True) if h],
+            "fundamental_pvalue": float(p[0]) if js[0] == 1 else 1.0,
+            "fundamental_ratio": float(r_floor[0]) if js[0] == 1 else float("nan"),
             "tooth_level": float(np.median(r_floor))}
+
+
+def subharmonic_tooth_level(R: np.ndarray, df: float, fr: float, q: int, p: int) -> float:
+    """Median ratio ``R`` of the shaft sub-harmonic comb's teeth next to order ``p / q``: the
+    orders ``p +- 1, p +- 2`` not multiples of ``q`` (integer shaft orders are not teeth of
+    this comb alone), each the maximum over ``+-(2 bins + 0.2 %)``; the comb's level where a
+    line at ``p fr / q`` sits. NaN without a neighbour inside the spectrum."""
+    vals = []
+    for pp in (p - 2, p - 1, p + 1, p + 2):
+        if pp <= 0 or pp % q == 0:
+            continue
+        c = pp * fr / q
+        tol = 2 * df + 0.002 * c
+        i0, i1 = max(int(np.ceil((c - tol) / df)), 1), int(np.floor((c + tol) / df))
+        if i1 >= R.size or i1 < i0:
+            continue
+        vals.append(float(R[i0:i1 + 1].max()))
+    return float(np.median(vals)) if vals else float("nan")
 
 
 def _looseness_text(lc: dict[str, Any], where: str) -> str:
@@ -655,7 +681,7 @@ def identify_fault(
                                       "p_value": pj, "present": bool(pj < a_single)})
                 if pj < a_single:
                     singles.append(jq)
-            comb_here = lc["p_value"] < a_comb
+            comb_here = max(lc["p_value"], lc["fundamental_pvalue"]) < a_comb
             loose_tests.append({**lc, "testable": True, "alpha": a_comb,
                                 "present_here": bool(comb_here),
                                 "single_line_orders": singles,
@@ -669,7 +695,7 @@ def identify_fault(
                 reason = known_sub[q]
             else:
                 continue
-            subsync[q] = {"reason": reason, "level": lc["tooth_level"]}
+            subsync[q] = {"reason": reason, "level": lc["fundamental_ratio"]}
     # a harmonic on an established comb must stand above the comb's typical tooth by the
     # threshold of pfa over the harmonics tested (the comb is the floor there)
     t_margin = 10 ** (detection_threshold_db(pfa, n_harmonics) / 10)
@@ -695,13 +721,20 @@ def identify_fault(
             ratio = P[j] / fl
             k = round(f[j] / freqs.fr)
             shaft = k >= 1 and abs(f[j] - k * freqs.fr) <= 2 * df + 0.002 * f[j]
-            sub_q, sub_why, above = None, None, None
+            sub_q, sub_why, above, sub_level = None, None, None, None
             for q, info in subsync.items():
                 p_q = round(f[j] * q / freqs.fr)
                 if not p_q % q or abs(f[j] - p_q * freqs.fr / q) > 2 * df + 0.002 * f[j]:
                     continue
-                # a looseness tooth stands no higher than the comb's teeth allow
-                if math.isfinite(info["level"]) and ratio > t_margin * info["level"]:
+                # a looseness tooth stands no higher than the comb's fundamental (an impact
+                # train's SES teeth decay with order) nor than its neighbouring teeth (they
+                # vary smoothly) allow: an excess over either is not looseness
+                level = info["level"]
+                near = subharmonic_tooth_level(_ratio_array(P), df, freqs.fr, q, p_q)
+                if math.isfinite(near):
+                    level = min(level, near) if math.isfinite(level) else near
+                sub_level = level if math.isfinite(level) else None
+                if math.isfinite(level) and ratio > t_margin * level:
                     above = q
                     continue
                 sub_q, sub_why = q, info["reason"]
@@ -716,6 +749,7 @@ def identify_fault(
                 "threshold_db": thr_db, "detected": bool(ratio > thr and not shaft),
                 "shaft_harmonic": bool(shaft), "shaft_subharmonic": sub_q,
                 **({"looseness": sub_why} if sub_q is not None else {}),
+                **({"subharmonic_tooth_ratio": sub_level} if sub_level is not None else {}),
                 **({"above_subharmonic_comb": above} if above is not None and sub_q is None
                    else {}),
             })
@@ -1260,7 +1294,8 @@ def diagnose(
         record_subs: dict[int, tuple[float, str]] = {}
         for b, _, id_b in first:
             for lt in id_b.looseness:
-                if lt.get("testable") and lt["p_value"] < lt["alpha"] / len(cands) and (
+                if lt.get("testable") and max(lt["p_value"], lt["fundamental_pvalue"]) < \
+                        lt["alpha"] / len(cands) and (
                         lt["q"] not in record_subs or lt["p_value"] < record_subs[lt["q"]][0]):
                     record_subs[lt["q"]] = (lt["p_value"], _looseness_text(
                         lt, f"in band {b[0]:.0f}-{b[1]:.0f} Hz (p = {lt['p_value']:.1e}, "
