@@ -24,7 +24,9 @@ sits 0.4 % from BPFO). Such a line is explained away when the comb it belongs to
 significant on its own teeth - a one-sided Fisher exact test of hits on the teeth against
 hits between them, Bonferroni over the orders tried - and the line does not stand above the
 comb's local tooth level by the detection threshold (:func:`comb_explanation`); fractional
-shaft orders of present shaft sub-harmonics (looseness) are treated like shaft harmonics.
+shaft orders of present shaft sub-harmonics (looseness: a comb of narrow lines j fr / q,
+:func:`looseness_comb`, in this band or in any band of the search) are treated like shaft
+harmonics unless they stand above that comb's teeth by the detection margin.
 """
 
 from __future__ import annotations
@@ -47,7 +49,8 @@ from .signal import Signal
 
 __all__ = [
     "FaultIdentification", "Diagnosis", "identify_fault", "diagnose", "detection_threshold_db",
-    "FAULT_NAMES", "comb_explanation", "fisher_greater",
+    "FAULT_NAMES", "comb_explanation", "fisher_greater", "looseness_comb",
+    "subharmonic_tooth_level",
 ]
 
 FAULT_NAMES = {"bpfo": "outer", "bpfi": "inner", "2bsf": "ball"}
@@ -460,10 +463,6 @@ def subharmonic_tooth_level(R: np.ndarray, df: float, fr: float, q: int, p: int)
 
 def _looseness_text(lc: dict[str, Any], where: str) -> str:
     """Why fractional shaft orders of ``lc["q"]`` are looseness lines (for the evidence)."""
-    if lc.get("test") == "single line":
-        orders = ",".join(str(j) for j in lc["hit_orders"])
-        return (f"shaft sub-harmonic fr/{lc['q']} line at order {orders} present "
-                f"(looseness) {where}")
     orders = ",".join(str(j) for j in lc["hit_orders"])
     return (f"shaft sub-harmonic comb fr/{lc['q']} at orders {orders} present (looseness) "
             f"{where}")
@@ -575,9 +574,13 @@ def identify_fault(
         Run the competing-comb test (:func:`comb_explanation`) on every fault with a
         detected harmonic, and treat fractional shaft orders ``p/q fr`` as looseness lines when
         a shaft sub-harmonic q (q = 2, 3, 4) is present: its comb of narrow lines
-        ``j fr / q`` passes :func:`looseness_comb` at ``comb_alpha / 3`` here, or one of the
-        5 lines ``j fr / q`` below fr is a narrow line at ``sideband_pfa / 5`` here, or q is in
-        ``known_subharmonics``.
+        ``j fr / q`` and its fundamental ``fr / q`` pass :func:`looseness_comb` at
+        ``comb_alpha / 3`` here, or q is in ``known_subharmonics``. The line is still counted
+        when it exceeds the comb's fundamental or its neighbouring teeth here
+        (:func:`subharmonic_tooth_level`) by the threshold of ``pfa`` over ``n_harmonics``
+        lines. (The 5 single lines ``j fr / q`` below fr are tested at ``sideband_pfa / 5``
+        and reported in ``subharmonics``, but one line does not establish looseness: a broad
+        hump or a fault's far sideband can pass it.)
     comb_alpha : float
         Family-wise level of the comb test over the orders tried.
     comb_min_fundamental : float, optional
@@ -670,7 +673,8 @@ def identify_fault(
                 if q in known_sub:
                     subsync[q] = {"reason": known_sub[q], "level": float("nan")}
                 continue
-            singles = []
+            # the single lines j fr / q < fr, for the record only: one line (a hump, a
+            # fault's far sideband) does not establish looseness, a comb does
             for jq, fj, rj, pj, w_j in zip(lc["orders"], lc["frequencies_hz"],
                                            lc["tooth_ratios"], lc["tooth_pvalues"],
                                            lc["window_bins"], strict=True):
@@ -678,19 +682,13 @@ def identify_fault(
                     break
                 subsync_lines.append({"q": q, "j": jq, "frequency_hz": fj, "ratio": rj,
                                       "threshold": _window_threshold(a_single, w_j),
-                                      "p_value": pj, "present": bool(pj < a_single)})
-                if pj < a_single:
-                    singles.append(jq)
+                                      "p_value": pj, "line_significant": bool(pj < a_single)})
             comb_here = max(lc["p_value"], lc["fundamental_pvalue"]) < a_comb
             loose_tests.append({**lc, "testable": True, "alpha": a_comb,
                                 "present_here": bool(comb_here),
-                                "single_line_orders": singles,
                                 "established_elsewhere": known_sub.get(q)})
             if comb_here:
                 reason = _looseness_text(lc, "in this band")
-            elif singles:
-                reason = _looseness_text({"q": q, "hit_orders": singles, "test": "single line"},
-                                         "in this band")
             elif q in known_sub:
                 reason = known_sub[q]
             else:
@@ -1377,10 +1375,11 @@ def diagnose(
                                "n_harmonics lines",
                   "looseness_rule": "fractional shaft orders p/q fr (q = 2, 3, 4) are not "
                                     "bearing evidence when q is present - its comb of narrow "
-                                    "lines j fr/q (4 orders, j coprime to q) at comb_alpha / 3, "
-                                    "a narrow line j fr/q < fr at 0.01 / 5, or the comb in "
-                                    "another band - unless the line exceeds the comb's median "
-                                    "tooth by the pfa threshold over n_harmonics lines",
+                                    "lines j fr/q (4 orders, j coprime to q) and its "
+                                    "fundamental fr/q at comb_alpha / 3 here, or at "
+                                    "comb_alpha / 3 / n_bands in another band - unless the "
+                                    "line exceeds the comb's fundamental or neighbouring teeth "
+                                    "here by the pfa threshold over n_harmonics lines",
                   "combs": ident.combs, "shaft_subharmonics": ident.subharmonics,
                   "looseness_combs": ident.looseness})
     warnings.extend(ident.warnings)
