@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import statistics
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -355,92 +356,120 @@ def looseness_comb(
 ) -> dict[str, Any] | None:
     """Test for a shaft sub-harmonic comb ``j fr / q`` (looseness, rub) in an SES.
 
+    ``P`` is the SES power (``amplitude**2``), ``R`` its ratio to the 81-bin running median
+    (the chi-square-2 statistic of :func:`identify_fault`), ``df`` the bin spacing and ``fr``
+    the shaft rate (Hz), ``enbw`` the spectral window's equivalent noise bandwidth in bins.
+
     Teeth: the first ``n_teeth`` orders ``j`` coprime to ``q`` (q = 2: j = 1, 3, 5, 7; q = 3:
     1, 2, 4, 5) whose search window ``j fr / q +- (2 bins + 0.2 %)`` does not overlap an
-    ``avoid`` interval (the fault lines under test must not testify for their own
+    ``avoid`` interval (Hz; the fault lines under test must not testify for their own
     explanation; the next order is taken instead). Each tooth is the largest bin of its
     window (``w`` bins) and must be a *narrow line*: its p-value is the larger of
 
-    * ``p_floor``: the window maximum of ``R`` (power over the 81-bin running median, the
-      chi-square-2 statistic of :func:`identify_fault`), ``_family_pvalue(R, w)``, and
+    * ``p_floor``: the window maximum of ``R``, ``_family_pvalue(R, w)``, and
     * ``p_line``: the peak power over the mean of the bins 3..8 away on each side (outside
-      the Hann main lobe; fewer when the teeth are closer), whose null is exact for
-      exponential bins, ``Pr(P > t mean) = (1 + t / n)^-n`` with ``n`` the ring bins over the
-      window's ENBW (adjacent Hann bins are correlated), times ``w`` (Bonferroni).
+      the Hann main lobe, +-2 bins, hence independent of the peak; fewer when the teeth are
+      closer), whose null is exact for exponential bins, ``Pr(P > t mean) = (1 + t/n)^-n``
+      with ``n`` the ring bins over ``enbw`` (adjacent Hann bins are correlated), times
+      ``w`` (Bonferroni over the window).
 
     A broad hump (slip, non-stationarity: 3-5 Hz in our model's SES) lifts the ring with the
     peak and fails ``p_line``; one strong line fails the comb rule. Comb p-value (several
     orders are demanded): with ``p_(m)`` the m-th smallest of the K tooth p-values,
-    ``min_{m >= 2} Pr(Bin(K, p_(m)) >= m)`` times ``K - 1`` (Bonferroni over m) - exact for
+    ``min_{m >= 2} Pr(Bin(K, p_(m)) >= m)`` times ``K - 1`` (Bonferroni over m) - valid for
     independent teeth under the null. The teeth with ``p <= p_(m*)`` of the minimising m are
-    the orders reported present. ``fundamental_pvalue``: the tooth p-value of the
-    sub-harmonic ``fr / q`` itself (j = 1); the caller demands that it pass the comb's level
-    too (an impact train at fr / q puts its fundamental into the SES as strongly as its
-    harmonics, whereas a fault's shaft-rate sidebands ``h f0 +- k fr``, which land on half
-    orders when ``f0`` does, decay away from the carrier and are weakest that far below it:
-    our model's inner-race record at 5.46 fr shows 0.4, 3.6, 18, 98 x the floor at
-    0.5, 1.5, 2.5, 6.5 fr).
+    the orders reported present (``hit_orders``). ``fundamental_pvalue`` is the tooth
+    p-value of ``fr / q`` itself (j = 1): :func:`identify_fault` demands that it pass the
+    comb's level too. Looseness impacts at fr / q put their fundamental into the SES as
+    strongly as their harmonics; a fault near a half order has shaft-rate sidebands
+    ``h f0 +- k fr`` on every half order, weakest far from the carrier (our model's
+    inner-race record, BPFI at 5.46 fr, 2 s: 0.4, 3.6, 18 and 98 x the floor at 0.5, 1.5,
+    2.5 and 6.5 fr in the widest band - a significant comb of teeth, but no fundamental).
 
     Returns None when the comb cannot be tested here (teeth closer than
     ``_LOOSE_MIN_SPACING_BINS`` bins, or fewer than 3 teeth inside the spectrum); else a
-    dict with ``q``, ``fundamental_hz``, ``orders``, ``tooth_ratios``, ``tooth_pvalues``,
-    ``p_value``, ``hit_orders`` and ``tooth_level`` (median tooth ratio to the floor).
+    dict with ``q``, ``fundamental_hz``, ``orders``, ``frequencies_hz``, ``tooth_ratios``
+    (``R``), ``line_ratios`` (peak over ring mean), ``tooth_pvalues``, ``window_bins``,
+    ``p_value``, ``hit_orders``, ``fundamental_pvalue``, ``fundamental_ratio`` and
+    ``tooth_level`` (median tooth ``R``).
     """
-    fc = fr / q
-    sp = fc / df
-    if sp < _LOOSE_MIN_SPACING_BINS:
-        return None
-    ring_out = min(_RING[1], int(sp) - 6)
+    return _looseness_combs(P, R, df, fr, (q,), enbw=enbw, avoid=avoid, n_teeth=n_teeth)[0]
+
+
+def _looseness_combs(
+    P: np.ndarray, R: np.ndarray, df: float, fr: float, qs: Sequence[int], *,
+    enbw: float = 1.5, avoid: Sequence[tuple[float, float]] = (),
+    n_teeth: int = _LOOSE_TEETH,
+) -> list[dict[str, Any] | None]:
+    """:func:`looseness_comb` for several q at once (one vectorised pass over the teeth)."""
     nP = P.size
-    js: list[int] = []
-    j = 0
-    while len(js) < n_teeth:
-        j += 1
-        if math.gcd(j, q) != 1:
+    plan: list[tuple[int, list[int], int]] = []
+    for q in qs:
+        sp = fr / q / df
+        if sp < _LOOSE_MIN_SPACING_BINS:
             continue
-        c = j * fc
+        ring_out = min(_RING[1], int(sp) - 6)
+        js: list[int] = []
+        j = 0
+        while len(js) < n_teeth:
+            j += 1
+            if math.gcd(j, q) != 1:
+                continue
+            c = j * fr / q
+            tol = 2 * df + 0.002 * c
+            if c + tol + (ring_out + 3) * df >= nP * df:
+                break
+            if any(c + tol >= a and c - tol <= b for a, b in avoid):
+                continue
+            js.append(j)
+        if len(js) >= 3:
+            plan.append((q, js, ring_out))
+    out: dict[int, dict[str, Any]] = {}
+    if plan:
+        qq = np.concatenate([np.full(len(js), q) for q, js, _ in plan])
+        jj = np.concatenate([np.asarray(js, dtype=float) for _, js, _ in plan])
+        r_out = np.concatenate([np.full(len(js), ro) for _, js, ro in plan])
+        c = jj * fr / qq
         tol = 2 * df + 0.002 * c
-        if c + tol + (ring_out + 3) * df >= nP * df:
-            break
-        if any(c + tol >= a and c - tol <= b for a, b in avoid):
-            continue
-        js.append(j)
-    if len(js) < 3:
-        return None
-    jj = np.asarray(js, dtype=float)
-    c = jj * fc
-    tol = 2 * df + 0.002 * c
-    i0 = np.maximum(np.ceil((c - tol) / df).astype(int), 1)
-    i1 = np.floor((c + tol) / df).astype(int)
-    w = i1 - i0 + 1
-    width = int(w.max())
-    idx = i0[:, None] + np.arange(width)[None, :]
-    vals = np.where(idx <= i1[:, None], P[np.minimum(idx, nP - 1)], -np.inf)
-    k = i0 + np.argmax(vals, axis=1)
-    offs = np.r_[-np.arange(_RING[0], ring_out + 1)[::-1], np.arange(_RING[0], ring_out + 1)]
-    ring = P[np.clip(k[:, None] + offs[None, :], 0, nP - 1)].mean(axis=1)
-    n_eff = offs.size / max(enbw, 1.0)
-    t_line = P[k] / np.maximum(ring, 1e-300)
-    p_line = np.minimum(1.0, w * (1.0 + t_line / n_eff) ** (-n_eff))
-    r_floor = R[k]
-    p_floor = np.array([_family_pvalue(float(r), int(n)) for r, n in zip(r_floor, w, strict=True)])
-    p = np.maximum(p_floor, p_line)
-    ps = np.sort(p)
-    K = ps.size
-    tails = [_binom_tail(K, m, float(ps[m - 1])) for m in range(2, K + 1)]
-    m_best = 2 + int(np.argmin(tails))
-    p_comb = min(1.0, (K - 1) * min(tails))
-    hit = p <= ps[m_best - 1]
-    return {"q": q, "fundamental_hz": fc, "orders": js,
-            "frequencies_hz": [float(v) for v in k * df],
-            "tooth_ratios": [float(v) for v in r_floor],
-            "line_ratios": [float(v) for v in t_line],
-            "tooth_pvalues": [float(v) for v in p], "window_bins": [int(v) for v in w],
-            "p_value": float(p_comb),
-            "hit_orders": [int(v) for v, h in zip(js, hit, strict=True) if h],
-            "fundamental_pvalue": float(p[0]) if js[0] == 1 else 1.0,
-            "fundamental_ratio": float(r_floor[0]) if js[0] == 1 else float("nan"),
-            "tooth_level": float(np.median(r_floor))}
+        i0 = np.maximum(np.ceil((c - tol) / df).astype(int), 1)
+        i1 = np.floor((c + tol) / df).astype(int)
+        w = i1 - i0 + 1
+        idx = i0[:, None] + np.arange(int(w.max()))[None, :]
+        vals = np.where(idx <= i1[:, None], P[np.minimum(idx, nP - 1)], -np.inf)
+        k = i0 + np.argmax(vals, axis=1)
+        d = np.arange(_RING[0], _RING[1] + 1)
+        use = d[None, :] <= r_out[:, None]  # ring offsets 3..ring_out on each side
+        lo_v = P[np.clip(k[:, None] - d[None, :], 0, nP - 1)]
+        hi_v = P[np.clip(k[:, None] + d[None, :], 0, nP - 1)]
+        n_ring = 2 * use.sum(axis=1)
+        ring = np.where(use, lo_v + hi_v, 0.0).sum(axis=1) / n_ring
+        n_eff = n_ring / max(enbw, 1.0)
+        t_line = P[k] / np.maximum(ring, 1e-300)
+        p_line = np.minimum(1.0, w * (1.0 + t_line / n_eff) ** (-n_eff))
+        r_floor = R[k]
+        per_bin = np.minimum(2.0 ** (-np.maximum(r_floor, 0.0)), 1 - 1e-16)
+        p_floor = -np.expm1(w * np.log1p(-per_bin))  # _family_pvalue, vectorised
+        p_all = np.maximum(p_floor, p_line)
+        for q, js, _ in plan:
+            s = qq == q
+            p, rf = p_all[s], r_floor[s].tolist()
+            ps = np.sort(p)
+            K = ps.size
+            tails = [_binom_tail(K, m, float(ps[m - 1])) for m in range(2, K + 1)]
+            m_best = 2 + int(np.argmin(tails))
+            hit = p <= ps[m_best - 1]
+            out[q] = {"q": q, "fundamental_hz": fr / q, "orders": js,
+                      "frequencies_hz": [float(v) for v in k[s] * df],
+                      "tooth_ratios": rf,
+                      "line_ratios": [float(v) for v in t_line[s]],
+                      "tooth_pvalues": [float(v) for v in p],
+                      "window_bins": [int(v) for v in w[s]],
+                      "p_value": min(1.0, (K - 1) * min(tails)),
+                      "hit_orders": [int(v) for v, h in zip(js, hit, strict=True) if h],
+                      "fundamental_pvalue": float(p[0]) if js[0] == 1 else 1.0,
+                      "fundamental_ratio": float(rf[0]) if js[0] == 1 else float("nan"),
+                      "tooth_level": float(statistics.median(rf))}
+    return [out.get(q) for q in qs]
 
 
 def subharmonic_tooth_level(R: np.ndarray, df: float, fr: float, q: int, p: int) -> float:
@@ -665,8 +694,9 @@ def identify_fault(
         n_single = sum(1 for q in _LOOSE_QS for jq in range(1, q) if math.gcd(jq, q) == 1)
         a_single = sideband_pfa / n_single
         a_comb = comb_alpha / len(_LOOSE_QS)
-        for q in _LOOSE_QS:
-            lc = looseness_comb(P, R0, df, freqs.fr, q, enbw=spectrum.enbw, avoid=avoid)
+        for q, lc in zip(_LOOSE_QS, _looseness_combs(P, R0, df, freqs.fr, _LOOSE_QS,
+                                                     enbw=spectrum.enbw, avoid=avoid),
+                         strict=True):
             if lc is None:
                 loose_tests.append({"q": q, "testable": False,
                                     "established_elsewhere": known_sub.get(q)})
