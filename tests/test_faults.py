@@ -415,8 +415,9 @@ def test_half_order_looseness_is_not_an_outer_race_fault():
 def test_false_alarm_rate_under_structured_interference():
     # 20 healthy records with strong shaft harmonics, a gear mesh on another shaft, an
     # impulsive shaft sub-harmonic comb and an extra resonance rung by random impacts.
-    # Measured with this code: 1 of 20 alarms (2 of 30 over seeds 0-29); without the comb
-    # and sub-harmonic tests 20 of 20 are called faulty.
+    # Measured with this code: 0 of 20 alarms (0 of 30 over seeds 0-29, 0 of 70 over seeds
+    # 30-99; before the looseness comb test, 2 of 30: seeds 3 and 26); without the comb and
+    # sub-harmonic tests 20 of 20 are called faulty.
     alarms, blind = 0, 0
     for seed in range(20):
         rng = np.random.default_rng(seed)
@@ -425,12 +426,12 @@ def test_false_alarm_rate_under_structured_interference():
         alarms += diagnose(x, FS, BRG, RPM).fault != "none"
         blind += diagnose(x, FS, BRG, RPM, comb_test=False).fault != "none"
     assert blind >= 15  # a real stress test
-    assert alarms <= 1
+    assert alarms == 0
 
 
 def test_faults_found_through_structured_interference():
     # the same interference on top of outer, inner and ball faults at -10 dB SNR: most are
-    # found (measured: 12 of these 15; 39 of 45 over seeds 0-14), and a fault is never given
+    # found (measured: 12 of these 15; 40 of 45 over seeds 0-14), and a fault is never given
     # the wrong type
     calls = {k: [diagnose(fault_through_interference(k, s), FS, BRG, RPM).fault
                  for s in range(5)] for k in ("outer", "inner", "ball")}
