@@ -570,7 +570,8 @@ def identify_fault(
        when it exceeds the comb's local tooth level by the threshold of ``pfa`` over
        ``n_harmonics`` lines; its sidebands follow it. A line at a fractional shaft order
        ``p/q fr`` of a shaft sub-harmonic q present (looseness, below) is treated like a
-       shaft harmonic unless it exceeds the q comb's median tooth here by that same margin.
+       shaft harmonic unless it exceeds the q comb's fundamental or its neighbouring teeth
+       here by that same margin.
     5. Explaining away: the winner's harmonics and their +-1, +-2 modulation sidebands (with
        their jitter-broadened skirts) are replaced by the floor and the other faults are
        re-examined; one still eligible is reported as a combined fault / ambiguity.
@@ -714,7 +715,7 @@ def identify_fault(
                                       "threshold": _window_threshold(a_single, w_j),
                                       "p_value": pj, "line_significant": bool(pj < a_single)})
             comb_here = max(lc["p_value"], lc["fundamental_pvalue"]) < a_comb
-            loose_tests.append({**lc, "testable": True, "alpha": a_comb,
+            loose_tests.append({**_json_safe(lc), "testable": True, "alpha": a_comb,
                                 "present_here": bool(comb_here),
                                 "established_elsewhere": known_sub.get(q)})
             if comb_here:
