@@ -48,6 +48,7 @@ re-contact): docs/diagnosis.md, "Entry/exit detection and sizing".
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -391,6 +392,24 @@ def entry_onset(pw: np.ndarray, tau: np.ndarray, threshold: float, rise: float,
     return float(np.interp(idx, np.arange(tau.size), tau)), float(pw[i_p] / sig)
 
 
+def _entry_rise(smoothed: np.ndarray, raw: np.ndarray | None, tau: np.ndarray,
+                threshold: float, rise: float, w_pre: float, lobe_span: float
+                ) -> tuple[float, float]:
+    """Entry instant (s, relative to the exit) and strength (:func:`entry_onset`) found on
+    the (beat-smoothed) profile ``smoothed`` and, when the unsmoothed ``raw`` is given,
+    timed on it within a beat ``lobe_span`` (s) plus the rise time ``rise`` (s)."""
+    tau_a, strength = entry_onset(smoothed, tau, threshold, rise, base_stop=-w_pre,
+                                  search_start=-w_pre)
+    if raw is not None and math.isfinite(tau_a):
+        # the boxcar merged the beats to find the rise, but it moves the half-height of
+        # a hump earlier by up to half its length: time the rise on the unsmoothed average
+        tau_r, _ = entry_onset(raw, tau, threshold, rise, base_stop=-w_pre,
+                               search_start=tau_a - 0.5 * lobe_span - rise)
+        if math.isfinite(tau_r) and abs(tau_r - tau_a) <= lobe_span + rise:
+            tau_a = tau_r
+    return tau_a, strength
+
+
 def template_shifts(win: np.ndarray, template: np.ndarray, step: float, max_lag: float
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Per-row shift (s) that best aligns each row of ``win`` with ``template`` (both sampled
@@ -444,6 +463,11 @@ def power_profile(win: np.ndarray, base_mask: np.ndarray, how: str = "mean") -> 
     floor being the pre-entry level (the noise power)."""
     avg = np.mean(win, axis=0) if how == "mean" else np.median(win, axis=0)
     return avg - float(np.median(avg[base_mask]))
+
+
+def _smoothed(profile: np.ndarray, kernel: np.ndarray | None) -> np.ndarray:
+    """``profile`` convolved with the boxcar ``kernel`` (same length); unchanged for None."""
+    return profile if kernel is None else np.convolve(profile, kernel, mode="same")
 
 
 #: Significance (robust sigmas of the pre-entry baseline) the entry rise must reach in each
@@ -503,9 +527,7 @@ def split_half_entry(win: np.ndarray, base_mask: np.ndarray, tau: np.ndarray, ho
     for rows in (win[0::2], win[1::2]):
         if rows.shape[0] < 2 or not sel.any():
             return math.nan, math.nan
-        prof = power_profile(rows, base_mask, how)
-        if smooth_kernel is not None:
-            prof = np.convolve(prof, smooth_kernel, mode="same")
+        prof = _smoothed(power_profile(rows, base_mask, how), smooth_kernel)
         _, sig = robust_floor(prof[base_mask])
         out.append(float(prof[sel].max()) / max(sig, 1e-300))
     return out[0], out[1]
@@ -529,18 +551,10 @@ def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
         pw_t = power_profile(win_t[sl], base_mask, p["average"])
         got = exit_onset(pw_t, tau, base_mask, period, bandwidth, p["threshold"],
                          window=window, lobe_span=lobe_span, first_lobe=first_lobe)
-        avg = power_profile(win_e[sl], base_mask, p["average"])
-        raw = avg
-        if smooth_kernel is not None:
-            avg = np.convolve(avg, smooth_kernel, mode="same")
-        w_pre = p["max_dt_fraction"] * period
-        tau_a, _ = entry_onset(avg, tau, p["threshold"], rise, base_stop=-w_pre,
-                               search_start=-w_pre)
-        if smooth_kernel is not None and math.isfinite(tau_a):
-            tau_r, _ = entry_onset(raw, tau, p["threshold"], rise, base_stop=-w_pre,
-                                   search_start=tau_a - 0.5 * lobe_span - rise)
-            if math.isfinite(tau_r) and abs(tau_r - tau_a) <= lobe_span + rise:
-                tau_a = tau_r
+        raw = power_profile(win_e[sl], base_mask, p["average"])
+        tau_a, _ = _entry_rise(_smoothed(raw, smooth_kernel),
+                               raw if smooth_kernel is not None else None, tau,
+                               p["threshold"], rise, p["max_dt_fraction"] * period, lobe_span)
         out.append(got[0] - tau_a if got is not None and math.isfinite(tau_a) else math.nan)
     return out[0], out[1]
 
@@ -735,6 +749,453 @@ def entry_gate(dt: float, impulse: float, impulse_band: tuple[float, float],
     return ""
 
 
+# --- the steps of RobustDetector.detect, in the order of the module docstring -------------
+
+
+@dataclass(frozen=True, eq=False)
+class _Grid:
+    """Lag grid of the synchronous averages, relative to the exit alignment.
+
+    Attributes
+    ----------
+    tau : ndarray
+        Lags (s) of the averages' samples relative to the current exit instants.
+    step : float
+        Grid spacing (s): 1 / (``upsample`` fs).
+    w_pre : float
+        Longest entry-exit interval searched (s); lags at or before -w_pre are the pre-entry
+        baseline (the noise floor).
+    """
+
+    tau: np.ndarray
+    step: float
+    w_pre: float
+
+    @property
+    def base(self) -> np.ndarray:
+        """Boolean mask of the pre-entry baseline samples, tau <= -w_pre."""
+        return self.tau <= -self.w_pre
+
+    def shifted(self, d: float) -> _Grid:
+        """The grid relative to exit instants moved ``d`` s later (tau - d)."""
+        return replace(self, tau=self.tau - d)
+
+
+@dataclass(frozen=True, eq=False)
+class _Averages:
+    """Exit-aligned power-envelope windows of the passes and their synchronous averages.
+
+    Attributes
+    ----------
+    win_e : ndarray, shape (n_used, n_tau)
+        Entry-band power windows (units of x^2), one row per pass in ``used``.
+    used : ndarray of int
+        Index (into the exit instants) of each row's pass.
+    keep : ndarray of bool
+        Rows whose window energy is not outlying in either band (:func:`inlier_passes`).
+    avg_e, avg_x : ndarray, shape (n_tau,)
+        Floor-removed averages of the kept rows (:func:`power_profile`, units of x^2) in the
+        entry band and in the exit timing band.
+    """
+
+    win_e: np.ndarray
+    used: np.ndarray
+    keep: np.ndarray
+    avg_e: np.ndarray
+    avg_x: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class _ExitTiming:
+    """Where the exit onset was timed.
+
+    Attributes
+    ----------
+    tau_c : float
+        Onset (s) relative to the exit alignment it was measured on.
+    unc : float
+        Its timing uncertainty (s, :func:`exit_onset`).
+    band : tuple of float
+        The band (Hz) it was timed in.
+    win : ndarray, shape (n_used, n_tau)
+        That band's exit-aligned power windows (units of x^2).
+    window : tuple of float
+        The search window (fault periods, relative to the same alignment).
+    """
+
+    tau_c: float
+    unc: float
+    band: tuple[float, float]
+    win: np.ndarray
+    window: tuple[float, float]
+
+
+@dataclass(frozen=True, eq=False)
+class _ImpulseBand:
+    """The exit-aligned average in the impulse-check band (:func:`impulse_check_band`).
+
+    Attributes
+    ----------
+    band : tuple of float
+        The band (Hz).
+    win : ndarray, shape (n_used, n_tau)
+        Its exit-aligned power windows (units of x^2).
+    pw, pw_raw : ndarray, shape (n_tau,)
+        Floor-removed average of the kept passes, beat-smoothed (when smoothing) and not.
+    sig : float
+        Noise (robust sigma, units of x^2) of the averaged profile.
+    """
+
+    band: tuple[float, float]
+    win: np.ndarray
+    pw: np.ndarray
+    pw_raw: np.ndarray
+    sig: float
+
+
+def _band_windows(x: np.ndarray, fs: float, band: tuple[float, float], t_ref: np.ndarray,
+                  tau: np.ndarray) -> np.ndarray:
+    """Power envelope (units of x^2) of ``x`` in ``band`` (Hz) sampled at ``t_ref + tau`` (s)
+    for every pass whose window lies in the record (:func:`aligned_windows`)."""
+    env = np.abs(analytic_band(x, fs, *band))
+    return aligned_windows(env**2, fs, t_ref, tau)[0]
+
+
+def _kept_profile(win: np.ndarray, keep: np.ndarray, grid: _Grid, how: str) -> np.ndarray:
+    """Floor-removed average (:func:`power_profile`) of the kept rows of ``win`` (units of
+    x^2), the floor from the grid's pre-entry baseline."""
+    return power_profile(win[keep], grid.base, how)
+
+
+def _exit_peaks(env_x: np.ndarray, fs: float, period: float, expected: float,
+                min_passes: int, band_x: tuple[float, float]) -> tuple[np.ndarray, list[str]]:
+    """Exit impulses (sample indices) in the exit-band envelope ``env_x``: its local maxima
+    about one fault ``period`` (s) apart above the floor, else, when too few of the
+    ``expected`` passes stand clear, the fault-period tracking of :func:`track_exit_peaks`
+    if it finds a steady train. Returns the peaks and the warnings to show; raises
+    ParameterError with fewer than ``min_passes`` (exit band ``band_x``, Hz, named in the
+    message)."""
+    notes: list[str] = []
+    peaks = find_exit_peaks(env_x, fs, period)
+    if peaks.size < max(min_passes, 0.5 * expected) and expected >= min_passes:
+        # impulses too weak for a per-pass threshold: follow the fault period instead
+        tracked = track_exit_peaks(env_x, fs, period)
+        gaps = np.diff(tracked)
+        # real impulses repeat with the fault period to within slip; maxima picked from
+        # noise wander across the whole search window
+        steady = gaps.size >= 3 and (1.4826 * np.median(np.abs(gaps - np.median(gaps)))
+                                     < 0.03 * period * fs)
+        if steady and tracked.size > peaks.size:
+            notes.append(f"only {peaks.size} of ~{expected:.0f} exit impulses stand clear of "
+                         "the floor: passes located by period tracking")
+            peaks = tracked
+    if peaks.size < min_passes:
+        raise ParameterError(
+            f"robust detector: found {peaks.size} exit impulses in {band_x[0]:.0f}-"
+            f"{band_x[1]:.0f} Hz, need at least {min_passes}; check the band, the "
+            "rpm and that the record shows an outer-race fault")
+    return peaks, notes
+
+
+def _sparse_reason(n_peaks: int, expected: float) -> str:
+    """Why ``n_peaks`` exit impulses in a record expected to hold ``expected`` passes are too
+    few to measure the interval from ('' when they are enough, :data:`SPARSE_PASSES`)."""
+    if n_peaks >= min(0.5 * expected, SPARSE_PASSES):
+        return ""
+    # a record holding many passes of which a handful clear the floor: those are
+    # where noise added to a weak impulse, and the odd/even halves (a few passes
+    # each) cannot check what their average timed
+    return (f"only {n_peaks} of ~{expected:.0f} expected exit impulses stand "
+            "clear of the noise floor and period tracking finds no steady train: "
+            f"fewer than {SPARSE_PASSES} passes cannot be checked against each "
+            "other (odd and even halves), so the interval is not measured (a "
+            "longer record, or a band where the impacts stand out)")
+
+
+def _align_exits(env_x: np.ndarray, fs: float, t_exit: np.ndarray, period: float
+                 ) -> np.ndarray:
+    """Exit instants (s) refined twice by sub-sample cross-correlation of each pass's exit
+    envelope ``env_x`` with the median one (:func:`align_to_template`, lags of +-3 samples,
+    windows -0.03 .. 0.06 ``period``)."""
+    # refine the per-pass alignment by cross-correlation with the median exit envelope
+    # (far less noise-sensitive than each pass's own threshold crossing)
+    step_a = 1.0 / (2 * fs)  # half-sample grid; the parabola refines further
+    tau_x = np.arange(-0.03 * period, 0.06 * period, step_a)
+    for _ in range(2):
+        t_exit = align_to_template(env_x, fs, t_exit, tau_x, max_lag=3.0 / fs, step=step_a)
+    return t_exit
+
+
+def _averages(pow_e: np.ndarray, pow_t: np.ndarray, fs: float, t_ref: np.ndarray,
+              grid: _Grid, how: str, min_passes: int) -> _Averages:
+    """Synchronous averages of the entry-band and timing-band power envelopes ``pow_e``,
+    ``pow_t`` (units of x^2) aligned on the exits ``t_ref`` (s), outlying passes left out;
+    ParameterError with fewer than ``min_passes`` kept."""
+    win_e, used = aligned_windows(pow_e, fs, t_ref, grid.tau)
+    win_x, _ = aligned_windows(pow_t, fs, t_ref, grid.tau)
+    keep = inlier_passes(win_e) & inlier_passes(win_x)
+    if keep.sum() < min_passes:
+        raise ParameterError("robust detector: too few complete passes in the record")
+    return _Averages(win_e, used, keep, _kept_profile(win_e, keep, grid, how),
+                     _kept_profile(win_x, keep, grid, how))
+
+
+def _boxcar(smooth: float, step: float) -> np.ndarray | None:
+    """Boxcar kernel one beat ``smooth`` (s) long on a grid of ``step`` (s); None when not
+    smoothing (``smooth`` 0)."""
+    if not smooth:
+        return None
+    # a boxcar as long as a beat of ringing modes merges each event's bursts into
+    # one hump; both onsets shift alike, so the interval is kept
+    m = max(1, int(round(smooth / step)))
+    return np.ones(m) / m
+
+
+def _impulse_band(x: np.ndarray, fs: float, band_x: tuple[float, float],
+                  band_e: tuple[float, float], t_exit: np.ndarray, grid: _Grid,
+                  keep: np.ndarray, how: str, kernel: np.ndarray | None) -> _ImpulseBand:
+    """The exit-aligned average in the band above the exit resonance
+    (:func:`impulse_check_band`) and its noise level."""
+    # the band above the exit resonance: there an impact is sharpest and the entry's
+    # de-stressing (a step, spectrum falling as 1/f) weakest
+    band_i = impulse_check_band(band_x, band_e, fs)
+    win_i = _band_windows(x, fs, band_i, t_exit, grid.tau)
+    pw_raw = _kept_profile(win_i, keep, grid, how)
+    pw = _smoothed(pw_raw, kernel)
+    # noise of the averaged profile from the pass-to-pass scatter (standard error of the
+    # mean over the kept passes, pre-entry baseline), never below its own ripple there
+    base_i = win_i[keep][:, grid.base]
+    sig = max(robust_floor(pw[grid.base])[1],
+              float(np.median(np.std(base_i, axis=0))) / math.sqrt(max(base_i.shape[0], 1)))
+    return _ImpulseBand(band_i, win_i, pw, pw_raw, sig)
+
+
+def _time_exit_in_bands(x: np.ndarray, fs: float, cands: list[tuple[float, float]],
+                        t_exit: np.ndarray, grid: _Grid, keep: np.ndarray, period: float,
+                        threshold: float, how: str, lobe_span: float
+                        ) -> tuple[_ExitTiming | None, list[tuple[float, float]]]:
+    """Exit onset in each candidate band ``cands`` (Hz, :func:`timing_bands`) on the
+    averages aligned on ``t_exit`` (s): the best resolved one (least uncertainty, None when
+    no band shows a clear onset) and every band's (onset, uncertainty) (s)."""
+    best: _ExitTiming | None = None
+    onsets: list[tuple[float, float]] = []  # every candidate band's (onset, uncertainty)
+    for cb in cands:
+        win_c = _band_windows(x, fs, cb, t_exit, grid.tau)
+        got = exit_onset(_kept_profile(win_c, keep, grid, how), grid.tau, grid.base, period,
+                         cb[1] - cb[0], threshold, lobe_span=lobe_span)
+        if got is None:
+            continue
+        onsets.append(got)
+        if best is None or got[1] < best.unc:
+            best = _ExitTiming(got[0], got[1], cb, win_c, EXIT_WINDOW)
+    return best, onsets
+
+
+def _high_band_override(imp: _ImpulseBand, band_x: tuple[float, float], tau_c: float,
+                        band_t: tuple[float, float], grid: _Grid, period: float, fs: float,
+                        threshold: float, kernel: np.ndarray | None, lobe_span: float
+                        ) -> tuple[_ExitTiming, str] | None:
+    """The exit timed in the impulse-check band ``imp`` when it shows the impact clearly
+    later than the onset ``tau_c`` (s, 0 when no band timed it) found in ``band_t`` (Hz),
+    with its warning; None otherwise. Its uncertainty is not estimated (NaN)."""
+    # The strongest burst of those bands need not be the impact: where the resonance is
+    # low (or above Nyquist) the ball's unloading rings it too, as one slow hump from the
+    # entry to the impact. The impact is the *sharp* event, so when the band above the
+    # exit band shows the exit clearly (>= EXIT_SIGMA), and its rise (within 0.1 period
+    # after the exit-band alignment) comes clearly later (by more than 3 samples), the
+    # earlier rise was the unloading and the impact is the later event
+    tau, step, band_i, pw_i = grid.tau, grid.step, imp.band, imp.pw
+    i0 = int(np.searchsorted(tau, 0.0))
+    lo_w, hi_w = i0 - int(0.02 * period / step), i0 + int(0.1 * period / step)
+    if not (band_i[0] >= band_x[1] and hi_w < tau.size
+            and float(pw_i[lo_w:hi_w + 1].max()) >= EXIT_SIGMA * imp.sig):
+        return None
+    # the burst located on the (beat-merged) profile, its rise timed on the
+    # unsmoothed one: a boxcar moves a rise earlier by up to half its length
+    j_pk = lo_w + int(np.argmax(pw_i[lo_w:hi_w + 1]))
+    half = max(kernel.size if kernel is not None else 0, 4) * step / period
+    win_wi = (tau[j_pk] / period - half, tau[j_pk] / period + 0.5 * half)
+    got_i = exit_onset(imp.pw_raw, tau, grid.base, period, band_i[1] - band_i[0],
+                       threshold, window=win_wi, lobe_span=lobe_span)
+    tau_i = got_i[0] if got_i is not None else tau_c
+    if not tau_i - tau_c > 3.0 / fs:
+        return None
+    note = (f"exit impact timed in {band_i[0]:.0f}-{band_i[1]:.0f} Hz, "
+            f"{(tau_i - tau_c) * 1e3:.3g} ms after the rise in "
+            f"{band_t[0]:.0f}-{band_t[1]:.0f} Hz (that burst starts with "
+            "the unloading, not at the impact)")
+    return _ExitTiming(tau_i, math.nan, band_i, imp.win, win_wi), note
+
+
+def _first_lobe_onset(pw_t: np.ndarray, timing: _ExitTiming, grid: _Grid, period: float,
+                      fs: float, threshold: float) -> float | None:
+    """Onset (s, same alignment as ``timing``) of the first lobe of the exit's burst in the
+    timing band's profile ``pw_t`` when it comes clearly (> 3 samples) before ``timing``'s
+    onset (:func:`first_lobe_of_burst`); None otherwise."""
+    # modes that beat or ring up after the impact can put the largest lobe of the exit's
+    # response after its first one: the first lobe of the burst (first_lobe_of_burst) is
+    # the candidate onset, checked against the entry below
+    b = timing.band
+    got_f = exit_onset(pw_t, grid.tau, grid.base, period, b[1] - b[0], threshold,
+                       window=timing.window, first_lobe=True)
+    if got_f is not None and got_f[0] < timing.tau_c - 3.0 / fs:
+        return got_f[0]
+    return None
+
+
+def _cross_band_onset(pw_t: np.ndarray, timing: _ExitTiming,
+                      onsets: list[tuple[float, float]], grid: _Grid, period: float,
+                      fs: float, threshold: float
+                      ) -> tuple[float, tuple[float, float]] | None:
+    """The timing band re-timed near another candidate band's clearly earlier onset: the
+    onset (s) and its search window (periods, same alignment as ``timing``); None when no
+    band's onset is clearly earlier or the timing band shows no rise there."""
+    # an impact starts its response in every band at once, so the candidate bands'
+    # onsets agree within their uncertainties; one clearly earlier than the chosen
+    # band's (beyond 3 combined sigmas) means the chosen band was timed on a later lobe
+    # of the burst (a first lobe without a deep dip after it, which the walk above
+    # needs): the chosen band is re-timed within 3 combined sigmas of that onset
+    tau_c, t_unc = timing.tau_c, timing.unc
+    early = [(u, o) for o, u in onsets if o < tau_c - 3.0 * math.hypot(u, t_unc)]
+    if not early:
+        return None
+    u, o = min(early)  # the best resolved of them
+    sc = 3.0 * math.hypot(u, t_unc)
+    win_x = ((o - sc) / period, (o + sc) / period)
+    b = timing.band
+    got_x = exit_onset(pw_t, grid.tau, grid.base, period, b[1] - b[0], threshold,
+                       window=win_x)
+    if got_x is not None and abs(got_x[0] - o) <= sc and got_x[0] < tau_c - 3.0 / fs:
+        return got_x[0], win_x
+    return None
+
+
+def _first_lobe_move(first: float | None, cross: tuple[float, float] | None,
+                     timing: _ExitTiming | None, tau_c: float, tau_a: float, rise: float,
+                     period: float) -> tuple[float, tuple[float, float], bool, str] | None:
+    """Whether the exit onset moves to the earlier lobe ``first`` (s, relative to the
+    alignment before the shifts; ``cross`` its cross-band search window in periods, else
+    None), given the entry ``tau_a`` (s, relative to the exit ``tau_c``) and the entry's
+    rise time ``rise`` (s). Returns (the shift (s, negative: earlier), the halves' exit
+    search window (periods, before the shifts), whether the window was moved with the
+    shift, warning) when it moves, else None."""
+    if first is None or timing is None or not math.isfinite(tau_a) \
+            or not first - tau_c > tau_a + rise:
+        return None
+    # the earlier lobe starts more than the entry's own rise time (2 / B of the
+    # entry band) after the entry: it is not the entry's lobe but the first lobe of
+    # the exit's response, whose onset is the impact
+    shift = first - tau_c
+    note = (f"exit onset moved {-shift * 1e3:.3g} ms earlier, to the first lobe "
+            "of the exit's response (its largest lobe comes later: modes "
+            "ringing up after the impact)"
+            + ("; another candidate band's onset showed it" if cross else ""))
+    if cross is not None:
+        # relative to the alignment before the shifts: the halves' window below
+        # subtracts the total shift (tau_c)
+        return shift, cross, False, note
+    # (as measured in docs/diagnosis.md: this moves the halves' window |shift|
+    # later than the full record's - see "Consistency gates")
+    w = timing.window
+    return shift, (w[0] - shift / period, w[1] - shift / period), True, note
+
+
+def _entry_checks(dt: float, strength: float, tau_a: float, rise: float, imp: _ImpulseBand,
+                  win_e: np.ndarray, grid: _Grid, how: str, kernel: np.ndarray | None,
+                  period: float, band_e: tuple[float, float]
+                  ) -> tuple[str, float, tuple[float, float]]:
+    """Whether the averaged entry ``tau_a`` (s before the exit, ``dt`` = -tau_a, of
+    ``strength`` sigmas) is an entry: found, a step rather than an impulse
+    (:func:`impulse_ratio` in ``imp``), significant on both halves of the kept entry-band
+    windows ``win_e`` (:func:`split_half_entry`) and resolved by the entry band
+    (:func:`entry_resolution_gate`). Returns (reason, '' = an entry; the impulse ratio;
+    the halves' significance in sigmas)."""
+    if not math.isfinite(dt) or dt <= 0 or strength < 6.0:
+        return ("no entry event found before the exits: the double impact is not "
+                "resolved (spall too small for this sampling rate, or the entry band "
+                "holds no step)"), math.nan, (math.nan, math.nan)
+    # (1) an entry is a step, not an impulse: check it in the band above the exit's
+    # resonance, where a step is weaker than the impulse that follows it
+    # (pw_i was sampled at t_exit + tau before the shift by tau_c: still aligned)
+    ratio_i = impulse_ratio(imp.pw, grid.tau, tau_a, rise, 0.03 * period, imp.sig)
+    # (2) a real entry is found at the same place on independent halves of the passes
+    halves = split_half_entry(win_e, grid.base, grid.tau, how, tau_a, rise, kernel)
+    rejected = entry_gate(dt, ratio_i, imp.band, halves)
+    if not rejected:
+        rejected = entry_resolution_gate(dt, band_e)
+    return rejected, ratio_i, halves
+
+
+def _drop_picks(t_entry: np.ndarray, conf: np.ndarray, mask: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """``t_entry`` (s) and ``conf`` with the passes in ``mask`` unpicked (NaN, 0)."""
+    return np.where(mask, np.nan, t_entry), np.where(mask, 0.0, conf)
+
+
+def _per_pass_entries(avgs: _Averages, grid: _Grid, t_exit: np.ndarray, tau_a: float,
+                      dt: float, rise: float, threshold: float, snr_x: np.ndarray,
+                      strength: float, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pass entry instants (s; NaN where not picked) and confidences: the half height
+    (``threshold``) of each kept pass's own rise near the averaged entry ``tau_a`` (s,
+    relative to the exits ``t_exit``); picks beyond 5 MADs (at least 2 samples) of the
+    per-pass intervals' median are dropped."""
+    t_entry = np.full(t_exit.size, np.nan)
+    conf = np.zeros(t_exit.size)
+    tau = grid.tau
+    # per-pass entry picks: half height of each pass's own rise near the averaged one
+    floor = float(np.median(avgs.win_e[:, grid.base]))
+    amp = np.sqrt(np.maximum(avgs.win_e - floor, 0.0))
+    lo_i = int(np.searchsorted(tau, tau_a - max(0.5 * dt, rise)))
+    hi_i = int(np.searchsorted(tau, min(tau_a + rise, 0.5 * tau_a)))
+    for row, i in enumerate(avgs.used):
+        seg = amp[row]
+        j = lo_i + int(np.argmax(seg[lo_i:hi_i + 1]))
+        idx = rising_crossing(seg, threshold * seg[j], lo_i, j)
+        if math.isfinite(idx) and avgs.keep[row]:
+            t_entry[i] = t_exit[i] + float(np.interp(idx, np.arange(tau.size), tau))
+            conf[i] = min(1.0, snr_x[i] / 10.0) * min(1.0, strength / 20.0)
+    d = t_exit - t_entry
+    ok = np.isfinite(d)
+    if ok.sum() >= 3:  # a pass whose pick fell on something else is not a measurement
+        med = np.median(d[ok])
+        mad = 1.4826 * np.median(np.abs(d[ok] - med))
+        t_entry, conf = _drop_picks(t_entry, conf, ok & (np.abs(d - med) > max(5 * mad, 2.0 / fs)))
+    return t_entry, conf
+
+
+def _own_stderr(per_pass: np.ndarray) -> float:
+    """Standard error (s) of the mean of the per-pass intervals ``per_pass`` (s), s / sqrt(n);
+    0 with fewer than 2."""
+    n_ok = per_pass.size
+    return float(np.std(per_pass, ddof=1)) / math.sqrt(n_ok) if n_ok > 1 else 0.0
+
+
+def _halves_decision(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray,
+                     band_e: tuple[float, float], sparse: str
+                     ) -> tuple[float, float | None, str, bool, str]:
+    """The interval after the split-half checks: refused (:func:`halves_gate`, or the
+    ``sparse`` reason), given the halves' ambiguity as standard error, or replaced by the
+    halves' consensus (:func:`halves_consensus`). ``per_pass`` are the finite per-pass
+    intervals (s). Returns (interval (s, NaN when refused), its standard error (s) or None,
+    the refusal reason, whether the consensus was used, the warning to show or '')."""
+    exit_rejected, amb = halves_gate(dt, half_dt, per_pass)
+    exit_rejected = sparse or exit_rejected
+    if exit_rejected:
+        return math.nan, None, exit_rejected, False, exit_rejected
+    if amb > 0:
+        return dt, max(_own_stderr(per_pass), amb), "", False, (
+            f"the odd and even passes give intervals {half_dt[0] * 1e3:.4g} and "
+            f"{half_dt[1] * 1e3:.4g} ms, further apart than their scatter allows: "
+            f"the events are not pinned to better than +-{amb * 1e3:.2g} ms, which "
+            "is the interval's standard error here")
+    m_h, why = halves_consensus(dt, half_dt, per_pass, band_e)
+    if not why:
+        return dt, None, "", False, ""
+    # the per-pass intervals stay as picked (guided by the full average);
+    # the halves' disagreement is the interval's standard error
+    return m_h, max(_own_stderr(per_pass), 0.5 * abs(half_dt[0] - half_dt[1])), "", True, why
+
+
 class RobustDetector(DetectorBase):
     """Multi-pass A/C detector: separate entry/exit bands, exit-aligned synchronous average,
     sub-sample half-height onsets, median over passes."""
@@ -765,346 +1226,159 @@ class RobustDetector(DetectorBase):
 
     def detect(self, signal: np.ndarray, fs: float, context: DetectionContext) -> Detections:
         p = self.params
+        how, thr = p["average"], p["threshold"]
         x = check_input(signal, fs, context)
         x = x - x.mean()
         T = context.fault_period
         warnings: list[str] = []
+        # 1. bands
         band_x, band_e, notes = choose_bands(x, fs, context, p["exit_band"], p["entry_band"])
         warnings += notes
         env_x = np.abs(analytic_band(x, fs, *band_x))
-        env_e = np.abs(analytic_band(x, fs, *band_e))
-        peaks = find_exit_peaks(env_x, fs, T)
+        pow_e = np.abs(analytic_band(x, fs, *band_e)) ** 2
+        # 2. exit impulses, aligned on the median exit envelope
         expected = x.size / (T * fs)
-        if peaks.size < max(p["min_passes"], 0.5 * expected) and expected >= p["min_passes"]:
-            # impulses too weak for a per-pass threshold: follow the fault period instead
-            tracked = track_exit_peaks(env_x, fs, T)
-            gaps = np.diff(tracked)
-            # real impulses repeat with the fault period to within slip; maxima picked from
-            # noise wander across the whole search window
-            steady = gaps.size >= 3 and (1.4826 * np.median(np.abs(gaps - np.median(gaps)))
-                                         < 0.03 * T * fs)
-            if steady and tracked.size > peaks.size:
-                warnings.append(f"only {peaks.size} of ~{expected:.0f} exit impulses stand "
-                                "clear of the floor: passes located by period tracking")
-                peaks = tracked
-        sparse = ""
-        if peaks.size < min(0.5 * expected, SPARSE_PASSES):
-            # a record holding many passes of which a handful clear the floor: those are
-            # where noise added to a weak impulse, and the odd/even halves (a few passes
-            # each) cannot check what their average timed
-            sparse = (f"only {peaks.size} of ~{expected:.0f} expected exit impulses stand "
-                      "clear of the noise floor and period tracking finds no steady train: "
-                      f"fewer than {SPARSE_PASSES} passes cannot be checked against each "
-                      "other (odd and even halves), so the interval is not measured (a "
-                      "longer record, or a band where the impacts stand out)")
-        if peaks.size < p["min_passes"]:
-            raise ParameterError(
-                f"robust detector: found {peaks.size} exit impulses in {band_x[0]:.0f}-"
-                f"{band_x[1]:.0f} Hz, need at least {p['min_passes']}; check the band, the "
-                "rpm and that the record shows an outer-race fault")
-        t_exit, snr_x = exit_onsets(env_x, fs, T, p["threshold"], peaks)
-        step = 1.0 / (fs * p["upsample"])
-        # refine the per-pass alignment by cross-correlation with the median exit envelope
-        # (far less noise-sensitive than each pass's own threshold crossing)
-        step_a = 1.0 / (2 * fs)  # half-sample grid; the parabola refines further
-        tau_x = np.arange(-0.03 * T, 0.06 * T, step_a)
-        for _ in range(2):
-            t_exit = align_to_template(env_x, fs, t_exit, tau_x, max_lag=3.0 / fs, step=step_a)
+        peaks, notes = _exit_peaks(env_x, fs, T, expected, p["min_passes"], band_x)
+        warnings += notes
+        sparse = _sparse_reason(peaks.size, expected)
+        t_exit, snr_x = exit_onsets(env_x, fs, T, thr, peaks)
+        t_exit = _align_exits(env_x, fs, t_exit, T)
 
-        # synchronous averages of the *power* envelopes aligned on the exits: noise power
+        # 3. synchronous averages of the *power* envelopes aligned on the exits: noise power
         # adds (E|s + n|^2 = |s|^2 + sigma^2), so removing the pre-entry floor and taking the
         # root gives an SNR-independent amplitude profile. Passes hit by an unrelated
         # impulse (window energy far above the others) are left out.
         w_pre = p["max_dt_fraction"] * T
         w_post = 0.15 * T
-        tau = np.arange(-w_pre - 0.15 * T, w_post, step)
+        step = 1.0 / (fs * p["upsample"])
+        grid = _Grid(np.arange(-w_pre - 0.15 * T, w_post, step), step, w_pre)
         # exit timing: from the resonance band's low edge up to near Nyquist, the sharpest
         # edge available that excludes the low-frequency entry response
         band_t = (band_x[0], min(0.95 * fs / 2, 2 * band_x[1] - band_x[0]))
-        env_t = env_x if band_t == band_x else np.abs(analytic_band(x, fs, *band_t))
-
-        def averages(t_ref: np.ndarray) -> tuple[np.ndarray, ...]:
-            win_e, used = aligned_windows(env_e**2, fs, t_ref, tau)
-            win_x, _ = aligned_windows(env_t**2, fs, t_ref, tau)
-            keep = inlier_passes(win_e) & inlier_passes(win_x)
-            if keep.sum() < p["min_passes"]:
-                raise ParameterError("robust detector: too few complete passes in the record")
-            return (win_e, used, keep, power_profile(win_e[keep], tau <= -w_pre, p["average"]),
-                    power_profile(win_x[keep], tau <= -w_pre, p["average"]))
-
-        win_e, used, keep, avg_e, avg_x = averages(t_exit)
+        pow_t = (env_x if band_t == band_x else np.abs(analytic_band(x, fs, *band_t))) ** 2
+        avgs = _averages(pow_e, pow_t, fs, t_exit, grid, how, p["min_passes"])
         smooth = p["smooth"]
         if smooth is None:
-            smooth = beat_period(avg_x, tau, 0.6 * w_post)
+            smooth = beat_period(avgs.avg_x, grid.tau, 0.6 * w_post)
             if smooth:
                 warnings.append(f"the exit response rings with beats every {smooth * 1e3:.3g} "
                                 "ms: averaged profiles smoothed over one beat")
+        lobe_span = float(smooth or 0.0)
         if smooth:
-            t_new, n_moved = unwrap_lobes(env_t**2, fs, t_exit, smooth)
+            t_new, n_moved = unwrap_lobes(pow_t, fs, t_exit, smooth)
             if n_moved:
-                t_exit = t_new
-                for _ in range(2):
-                    t_exit = align_to_template(env_x, fs, t_exit, tau_x, max_lag=3.0 / fs,
-                                               step=step_a)
-                win_e, used, keep, avg_e, avg_x = averages(t_exit)
+                t_exit = _align_exits(env_x, fs, t_new, T)
+                avgs = _averages(pow_e, pow_t, fs, t_exit, grid, how, p["min_passes"])
                 warnings.append(f"{n_moved} exit pick(s) moved by one beat onto the lobe "
                                 "the other passes were aligned on")
+        keep = avgs.keep
         n_out = int((~keep).sum())
         if n_out:
             warnings.append(f"{n_out} pass(es) left out of the average (outlying energy)")
-        ker = None
-        if smooth:
-            # a boxcar as long as a beat of ringing modes merges each event's bursts into
-            # one hump; both onsets shift alike, so the interval is kept
-            m = max(1, int(round(smooth / step)))
-            ker = np.ones(m) / m
-            avg_e = np.convolve(avg_e, ker, mode="same")
-            avg_x = np.convolve(avg_x, ker, mode="same")
-        # the band above the exit resonance: there an impact is sharpest and the entry's
-        # de-stressing (a step, spectrum falling as 1/f) weakest
-        band_i = impulse_check_band(band_x, band_e, fs)
-        env_i = np.abs(analytic_band(x, fs, *band_i))
-        win_i, _ = aligned_windows(env_i**2, fs, t_exit, tau)
-        pw_i = power_profile(win_i[keep], tau <= -w_pre, p["average"])
-        pw_i_raw = pw_i
-        if ker is not None:
-            pw_i = np.convolve(pw_i, ker, mode="same")
-        # noise of the averaged profile from the pass-to-pass scatter (standard error of the
-        # mean over the kept passes, pre-entry baseline), never below its own ripple there
-        base_i = win_i[keep][:, tau <= -w_pre]
-        sig_i = max(robust_floor(pw_i[tau <= -w_pre])[1],
-                    float(np.median(np.std(base_i, axis=0))) / math.sqrt(max(base_i.shape[0], 1)))
-        # exit onset: the re-contact impact is timed in the band where its onset is best
+        ker = _boxcar(smooth, step)
+        avg_e, avg_x = _smoothed(avgs.avg_e, ker), _smoothed(avgs.avg_x, ker)
+        imp = _impulse_band(x, fs, band_x, band_e, t_exit, grid, keep, how, ker)
+
+        # 4. exit onset: the re-contact impact is timed in the band where its onset is best
         # resolved (exit_timing_band), not in the exit band, whose low part also carries the
         # slow unloading hump and whose narrowness smears the onset over ~1/bandwidth
         cands = timing_bands(band_x, _entry_low(fs, context), fs)
-        best = None
-        win_t: np.ndarray | None = None  # the timing band's aligned power windows
-        win_w = EXIT_WINDOW  # and the exit search window there (periods)
-        onsets: list[tuple[float, float]] = []  # every candidate band's (onset, uncertainty)
-        for cb in cands:
-            env_c = np.abs(analytic_band(x, fs, *cb))
-            win_c, _ = aligned_windows(env_c**2, fs, t_exit, tau)
-            pw_c = power_profile(win_c[keep], tau <= -w_pre, p["average"])
-            got = exit_onset(pw_c, tau, tau <= -w_pre, T, cb[1] - cb[0], p["threshold"],
-                             lobe_span=float(smooth or 0.0))
-            if got is not None:
-                onsets.append(got)
-            if got is not None and (best is None or got[1] < best[1]):
-                best = (got[0], got[1], cb)
-                win_t, win_w = win_c, EXIT_WINDOW
+        best, onsets = _time_exit_in_bands(x, fs, cands, t_exit, grid, keep, T, thr, how,
+                                           lobe_span)
         if best is None:
-            tau_c = 0.0
             warnings.append("no band shows a clear exit onset: the exits are the exit band's "
                             "aligned envelope peaks")
         else:
-            tau_c, t_unc, band_t = best
+            band_t = best.band
             warnings.append(f"exit onset timed in {band_t[0]:.0f}-{band_t[1]:.0f} Hz (of "
                             f"{len(cands)} candidate bands, the best resolved: "
-                            f"+-{t_unc * 1e3:.2g} ms)")
-        # The strongest burst of those bands need not be the impact: where the resonance is
-        # low (or above Nyquist) the ball's unloading rings it too, as one slow hump from the
-        # entry to the impact. The impact is the *sharp* event, so when the band above the
-        # exit band shows the exit clearly (>= EXIT_SIGMA), and its rise (within 0.1 period
-        # after the exit-band alignment) comes clearly later (by more than 3 samples), the
-        # earlier rise was the unloading and the impact is the later event
-        overridden = False
-        i0 = int(np.searchsorted(tau, 0.0))
-        lo_w, hi_w = i0 - int(0.02 * T / step), i0 + int(0.1 * T / step)
-        if (band_i[0] >= band_x[1] and hi_w < tau.size
-                and float(pw_i[lo_w:hi_w + 1].max()) >= EXIT_SIGMA * sig_i):
-            # the burst located on the (beat-merged) profile, its rise timed on the
-            # unsmoothed one: a boxcar moves a rise earlier by up to half its length
-            j_pk = lo_w + int(np.argmax(pw_i[lo_w:hi_w + 1]))
-            half = max(ker.size if ker is not None else 0, 4) * step / T
-            win_wi = (tau[j_pk] / T - half, tau[j_pk] / T + 0.5 * half)
-            got_i = exit_onset(pw_i_raw, tau, tau <= -w_pre, T, band_i[1] - band_i[0],
-                               p["threshold"], window=win_wi,
-                               lobe_span=float(smooth or 0.0))
-            tau_i = got_i[0] if got_i is not None else tau_c
-            if tau_i - tau_c > 3.0 / fs:
-                warnings.append(f"exit impact timed in {band_i[0]:.0f}-{band_i[1]:.0f} Hz, "
-                                f"{(tau_i - tau_c) * 1e3:.3g} ms after the rise in "
-                                f"{band_t[0]:.0f}-{band_t[1]:.0f} Hz (that burst starts with "
-                                "the unloading, not at the impact)")
-                tau_c, band_t = tau_i, band_i
-                win_t, win_w = win_i, win_wi
-                overridden = True
-        # modes that beat or ring up after the impact can put the largest lobe of the exit's
-        # response after its first one: the first lobe of the burst (first_lobe_of_burst) is
-        # the candidate onset, checked against the entry below
-        first = None
-        if win_t is not None and not smooth:
-            pw_b = power_profile(win_t[keep], tau <= -w_pre, p["average"])
-            got_f = exit_onset(pw_b, tau, tau <= -w_pre, T, band_t[1] - band_t[0],
-                               p["threshold"], window=win_w, first_lobe=True)
-            if got_f is not None and got_f[0] < tau_c - 3.0 / fs:
-                first = got_f[0]
-        # an impact starts its response in every band at once, so the candidate bands'
-        # onsets agree within their uncertainties; one clearly earlier than the chosen
-        # band's (beyond 3 combined sigmas) means the chosen band was timed on a later lobe
-        # of the burst (a first lobe without a deep dip after it, which the walk above
-        # needs): the chosen band is re-timed within 3 combined sigmas of that onset
+                            f"+-{best.unc * 1e3:.2g} ms)")
+        timing, overridden = best, False
+        tau_c = best.tau_c if best is not None else 0.0
+        got = _high_band_override(imp, band_x, tau_c, band_t, grid, T, fs, thr, ker, lobe_span)
+        if got is not None:
+            timing, note = got
+            warnings.append(note)
+            overridden = True
+            tau_c = timing.tau_c
+        # 5. entry, and the exit's first lobe when it comes clearly after it
+        first: float | None = None
         cross: tuple[float, float] | None = None  # its window (periods, before the shift)
-        if first is None and win_t is not None and not smooth and not overridden \
-                and best is not None:
-            early = [(u, o) for o, u in onsets if o < tau_c - 3.0 * math.hypot(u, t_unc)]
-            if early:
-                u, o = min(early)  # the best resolved of them
-                sc = 3.0 * math.hypot(u, t_unc)
-                pw_b = power_profile(win_t[keep], tau <= -w_pre, p["average"])
-                win_x = ((o - sc) / T, (o + sc) / T)
-                got_x = exit_onset(pw_b, tau, tau <= -w_pre, T, band_t[1] - band_t[0],
-                                   p["threshold"], window=win_x)
-                if got_x is not None and abs(got_x[0] - o) <= sc \
-                        and got_x[0] < tau_c - 3.0 / fs:
-                    first, cross = got_x[0], win_x
+        if timing is not None and not smooth:
+            pw_t = _kept_profile(timing.win, keep, grid, how)
+            first = _first_lobe_onset(pw_t, timing, grid, T, fs, thr)
+            if first is None and not overridden:
+                got_x = _cross_band_onset(pw_t, timing, onsets, grid, T, fs, thr)
+                if got_x is not None:
+                    first, cross = got_x
         t_exit = t_exit + tau_c
-        tau = tau - tau_c
+        grid = grid.shifted(tau_c)
         rise = 2.0 / (band_e[1] - band_e[0])
-        tau_a, strength = entry_onset(avg_e, tau, p["threshold"], rise,
-                                      base_stop=-w_pre, search_start=-w_pre)
-        if ker is not None and math.isfinite(tau_a):
-            # the boxcar merged the beats to find the rise, but it moves the half-height of
-            # a hump earlier by up to half its length: time the rise on the unsmoothed average
-            raw_e = power_profile(win_e[keep], tau <= -w_pre, p["average"])
-            tau_r, _ = entry_onset(raw_e, tau, p["threshold"], rise, base_stop=-w_pre,
-                                   search_start=tau_a - 0.5 * (smooth or 0.0) - rise)
-            if math.isfinite(tau_r) and abs(tau_r - tau_a) <= (smooth or 0.0) + rise:
-                tau_a = tau_r
+        raw_e = _kept_profile(avgs.win_e, keep, grid, how) if ker is not None else None
+        tau_a, strength = _entry_rise(avg_e, raw_e, grid.tau, thr, rise, w_pre, lobe_span)
         moved_first = False
-        if first is not None and math.isfinite(tau_a) and first - tau_c > tau_a + rise:
-            # the earlier lobe starts more than the entry's own rise time (2 / B of the
-            # entry band) after the entry: it is not the entry's lobe but the first lobe of
-            # the exit's response, whose onset is the impact
-            shift = first - tau_c
-            warnings.append(f"exit onset moved {-shift * 1e3:.3g} ms earlier, to the first lobe "
-                            "of the exit's response (its largest lobe comes later: modes "
-                            "ringing up after the impact)"
-                            + ("; another candidate band's onset showed it" if cross else ""))
+        win_w = timing.window if timing is not None else EXIT_WINDOW
+        move = _first_lobe_move(first, cross, timing, tau_c, tau_a, rise, T)
+        if move is not None:
+            shift, win_w, moved_first, note = move
+            warnings.append(note)
             t_exit = t_exit + shift
-            tau = tau - shift
+            grid = grid.shifted(shift)
             tau_a = tau_a - shift
-            if cross is not None:
-                # relative to the alignment before the shifts: the halves' window below
-                # subtracts the total shift (tau_c)
-                win_w = cross
-            else:
-                # (as measured in docs/diagnosis.md: this moves the halves' window |shift|
-                # later than the full record's - see "Consistency gates")
-                win_w = (win_w[0] - shift / T, win_w[1] - shift / T)
             tau_c = first
-            moved_first = cross is None
+        dt_avg = -tau_a if math.isfinite(tau_a) else math.nan
+        rejected, ratio_i, halves = _entry_checks(dt_avg, strength, tau_a, rise, imp,
+                                                  avgs.win_e[keep], grid, how, ker, T, band_e)
+        # 6. the interval itself, entry and exit, on independent halves of the passes
+        half_dt = (math.nan, math.nan)
+        if not rejected and timing is not None:
+            b = timing.band
+            half_dt = split_half_dt(avgs.win_e[keep], timing.win[keep], grid.tau, grid.base, T,
+                                    b[1] - b[0], p, rise, ker, lobe_span,
+                                    (win_w[0] - tau_c / T, win_w[1] - tau_c / T), moved_first)
         t_entry = np.full(t_exit.size, np.nan)
         conf = np.zeros(t_exit.size)
-        dt_avg = -tau_a if math.isfinite(tau_a) else math.nan
-        rejected = ""
-        ratio_i = math.nan
-        halves = (math.nan, math.nan)
-        if not math.isfinite(dt_avg) or dt_avg <= 0 or strength < 6.0:
-            rejected = ("no entry event found before the exits: the double impact is not "
-                        "resolved (spall too small for this sampling rate, or the entry band "
-                        "holds no step)")
-        else:
-            # (1) an entry is a step, not an impulse: check it in the band above the exit's
-            # resonance, where a step is weaker than the impulse that follows it
-            # (pw_i was sampled at t_exit + tau before the shift by tau_c: still aligned)
-            ratio_i = impulse_ratio(pw_i, tau, tau_a, rise, 0.03 * T, sig_i)
-            # (2) a real entry is found at the same place on independent halves of the passes
-            halves = split_half_entry(win_e[keep], tau <= -w_pre, tau, p["average"],
-                                      tau_a, rise, ker)
-            rejected = entry_gate(dt_avg, ratio_i, band_i, halves)
-            if not rejected:
-                rejected = entry_resolution_gate(dt_avg, band_e)
-        half_dt = (math.nan, math.nan)
-        if not rejected and win_t is not None:
-            # (3) the interval itself, entry and exit, on independent halves of the passes
-            half_dt = split_half_dt(win_e[keep], win_t[keep], tau, tau <= -w_pre, T,
-                                    band_t[1] - band_t[0], p, rise, ker, float(smooth or 0.0),
-                                    (win_w[0] - tau_c / T, win_w[1] - tau_c / T), moved_first)
+        exit_rejected = ""
+        dt_se: float | None = None
+        consensus = mixture = False
         if rejected:
             warnings.append(rejected)
             dt_avg = math.nan
         else:
-            # per-pass entry picks: half height of each pass's own rise near the averaged one
-            floor = float(np.median(win_e[:, tau <= -w_pre]))
-            amp = np.sqrt(np.maximum(win_e - floor, 0.0))
-            lo_i = int(np.searchsorted(tau, tau_a - max(0.5 * dt_avg, rise)))
-            hi_i = int(np.searchsorted(tau, min(tau_a + rise, 0.5 * tau_a)))
-            for row, i in enumerate(used):
-                seg = amp[row]
-                j = lo_i + int(np.argmax(seg[lo_i:hi_i + 1]))
-                idx = rising_crossing(seg, p["threshold"] * seg[j], lo_i, j)
-                if math.isfinite(idx) and keep[row]:
-                    t_entry[i] = t_exit[i] + float(np.interp(idx, np.arange(tau.size), tau))
-                    conf[i] = min(1.0, snr_x[i] / 10.0) * min(1.0, strength / 20.0)
+            t_entry, conf = _per_pass_entries(avgs, grid, t_exit, tau_a, dt_avg, rise, thr,
+                                              snr_x, strength, fs)
             d = t_exit - t_entry
-            ok = np.isfinite(d)
-            if ok.sum() >= 3:  # a pass whose pick fell on something else is not a measurement
-                med = np.median(d[ok])
-                mad = 1.4826 * np.median(np.abs(d[ok] - med))
-                bad = ok & (np.abs(d - med) > max(5 * mad, 2.0 / fs))
-                t_entry[bad] = np.nan
-                conf[bad] = 0.0
-        exit_rejected = ""
-        dt_se: float | None = None
-        consensus = False
-        if not rejected:
-            d = t_exit - t_entry
-            exit_rejected, amb = halves_gate(dt_avg, half_dt, d[np.isfinite(d)])
-            exit_rejected = sparse or exit_rejected
-            if not exit_rejected and amb == 0:
-                m_h, why = halves_consensus(dt_avg, half_dt, d[np.isfinite(d)], band_e)
-                if why:
-                    # the per-pass intervals stay as picked (guided by the full average);
-                    # the halves' disagreement is the interval's standard error
-                    warnings.append(why)
-                    dt_avg = m_h
-                    consensus = True
-                    n_ok = int(np.isfinite(d).sum())
-                    own = float(np.std(d[np.isfinite(d)], ddof=1)) / math.sqrt(n_ok)
-                    dt_se = max(own, 0.5 * abs(half_dt[0] - half_dt[1]))
+            dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
+                dt_avg, half_dt, d[np.isfinite(d)], band_e, sparse)
+            if note:
+                warnings.append(note)
             if exit_rejected:
-                warnings.append(exit_rejected)
-                dt_avg = math.nan
-                t_entry[:] = np.nan
-                conf[:] = 0.0
-            elif amb > 0:
-                n_ok = int(np.isfinite(d).sum())
-                own = float(np.std(d[np.isfinite(d)], ddof=1)) / math.sqrt(n_ok) if n_ok > 1 \
-                    else 0.0
-                dt_se = max(own, amb)
-                warnings.append(
-                    f"the odd and even passes give intervals {half_dt[0] * 1e3:.4g} and "
-                    f"{half_dt[1] * 1e3:.4g} ms, further apart than their scatter allows: "
-                    f"the events are not pinned to better than +-{amb * 1e3:.2g} ms, which "
-                    "is the interval's standard error here")
-        mixture = False
+                t_entry, conf = _drop_picks(t_entry, conf, np.ones(t_entry.size, dtype=bool))
+        # 7. passes timing two lobes of the entry
         if not rejected and not exit_rejected:
             d = t_exit - t_entry
             m_e, cut, why = entry_lobe_mixture(d, dt_avg, band_e)
             if why:
                 warnings.append(why)
-                late = np.isfinite(d) & (d < cut)
-                t_entry[late] = np.nan
-                conf[late] = 0.0
+                t_entry, conf = _drop_picks(t_entry, conf, np.isfinite(d) & (d < cut))
                 dt_avg, dt_se, consensus, mixture = m_e, None, False, True
         if t_exit.size < 10:
             warnings.append(f"only {t_exit.size} ball passes: the spread is poorly known")
         period = measured_period(t_exit, T)
         params = dict(p)
-        params.update(exit_band=band_x, entry_band=band_e, exit_timing_band=band_t,
-                      smooth=float(smooth or 0.0))
+        params.update(exit_band=band_x, entry_band=band_e,
+                      exit_timing_band=timing.band if timing is not None else band_t,
+                      smooth=lobe_span)
         return Detections(
             self.name, t_entry, t_exit, conf, dt_estimate=dt_avg, dt_stderr=dt_se,
             parameters=params, warnings=tuple(warnings),
-            extra={"tau_s": tau, "average_entry": avg_e, "average_exit": avg_x,
+            extra={"tau_s": grid.tau, "average_entry": avg_e, "average_exit": avg_x,
                    "entry_strength": strength, "exit_snr": snr_x, "period_s": period,
                    "exit_band_hz": band_x, "entry_band_hz": band_e,
                    "entry_resolved": not rejected, "entry_rejected_reason": rejected,
                    "exit_rejected_reason": exit_rejected,
-                   "impulse_check_band_hz": band_i, "impulse_ratio": ratio_i,
-                   "average_impulse": pw_i,
+                   "impulse_check_band_hz": imp.band, "impulse_ratio": ratio_i,
+                   "average_impulse": imp.pw,
                    "split_half_entry_sigma": halves, "split_half_dt_s": half_dt,
                    "halves_consensus": consensus, "entry_lobe_mixture": mixture},
         )
