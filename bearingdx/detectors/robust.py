@@ -940,6 +940,34 @@ def _averages(pow_e: np.ndarray, pow_t: np.ndarray, fs: float, t_ref: np.ndarray
                      _kept_profile(win_x, keep, grid, how))
 
 
+def _beat(smooth: float | None, avg_x: np.ndarray, tau: np.ndarray, span: float
+          ) -> tuple[float, list[str]]:
+    """Smoothing length (s) of the averaged profiles: ``smooth`` when given, else the beat
+    period of the averaged exit power ``avg_x`` within ``span`` (s) after the exit
+    (:func:`beat_period`; 0 when the response does not beat), with the warning to show."""
+    if smooth is not None:
+        return float(smooth), []
+    beat = beat_period(avg_x, tau, span)
+    if not beat:
+        return 0.0, []
+    return beat, [f"the exit response rings with beats every {beat * 1e3:.3g} ms: averaged "
+                  "profiles smoothed over one beat"]
+
+
+def _unwrap_beats(pow_t: np.ndarray, env_x: np.ndarray, fs: float, t_exit: np.ndarray,
+                  period: float, beat: float) -> tuple[np.ndarray, list[str]]:
+    """Exit instants (s) each moved by -1, 0 or +1 ``beat`` (s) onto the lobe the others sit
+    on in the timing band's power envelope ``pow_t`` (:func:`unwrap_lobes`) and aligned
+    again (:func:`_align_exits`), with the warning to show; ``t_exit`` itself when none
+    moved."""
+    t_new, n_moved = unwrap_lobes(pow_t, fs, t_exit, beat)
+    if not n_moved:
+        return t_exit, []
+    return _align_exits(env_x, fs, t_new, period), [
+        f"{n_moved} exit pick(s) moved by one beat onto the lobe the other passes were "
+        "aligned on"]
+
+
 def _boxcar(smooth: float, step: float) -> np.ndarray | None:
     """Boxcar kernel one beat ``smooth`` (s) long on a grid of ``step`` (s); None when not
     smoothing (``smooth`` 0)."""
@@ -1025,6 +1053,56 @@ def _high_band_override(imp: _ImpulseBand, band_x: tuple[float, float], tau_c: f
             f"{band_t[0]:.0f}-{band_t[1]:.0f} Hz (that burst starts with "
             "the unloading, not at the impact)")
     return _ExitTiming(tau_i, math.nan, band_i, imp.win, win_wi), note
+
+
+def _time_exit(x: np.ndarray, fs: float, band_x: tuple[float, float],
+               band_t: tuple[float, float], cands: list[tuple[float, float]],
+               imp: _ImpulseBand, t_exit: np.ndarray, grid: _Grid, keep: np.ndarray,
+               period: float, threshold: float, how: str, kernel: np.ndarray | None,
+               beat: float
+               ) -> tuple[_ExitTiming | None, bool, list[tuple[float, float]], list[str]]:
+    """Where the exit onset is timed: the best resolved of the candidate bands ``cands``
+    (Hz, :func:`_time_exit_in_bands`), overridden by the impulse-check band when it shows
+    the impact clearly later (:func:`_high_band_override`). ``band_t`` (Hz) is the timing
+    band named when no candidate band shows an onset. Returns (the timing, None when no
+    band timed it: the exits stay the exit band's aligned peaks; whether the impulse band
+    overrode the candidate bands; every candidate band's (onset, uncertainty) (s); the
+    warnings to show)."""
+    best, onsets = _time_exit_in_bands(x, fs, cands, t_exit, grid, keep, period, threshold,
+                                       how, beat)
+    if best is None:
+        notes = ["no band shows a clear exit onset: the exits are the exit band's aligned "
+                 "envelope peaks"]
+    else:
+        band_t = best.band
+        notes = [f"exit onset timed in {band_t[0]:.0f}-{band_t[1]:.0f} Hz (of {len(cands)} "
+                 f"candidate bands, the best resolved: +-{best.unc * 1e3:.2g} ms)"]
+    tau_c = best.tau_c if best is not None else 0.0
+    got = _high_band_override(imp, band_x, tau_c, band_t, grid, period, fs, threshold,
+                              kernel, beat)
+    if got is None:
+        return best, False, onsets, notes
+    return got[0], True, onsets, notes + [got[1]]
+
+
+def _earlier_exit_lobe(timing: _ExitTiming | None, overridden: bool,
+                       onsets: list[tuple[float, float]], keep: np.ndarray, grid: _Grid,
+                       period: float, fs: float, threshold: float, how: str, beat: float
+                       ) -> tuple[float | None, tuple[float, float] | None]:
+    """A candidate exit onset (s, same alignment as ``timing``) earlier than ``timing``'s:
+    the first lobe of its burst (:func:`_first_lobe_onset`), else, when the candidate bands
+    timed it, the timing band's rise near another band's clearly earlier onset
+    (:func:`_cross_band_onset`), with that search window (periods; else None). (None, None)
+    without a timing band or when the profiles are beat-smoothed (``beat`` > 0: the lobes
+    are merged, :func:`exit_onset` picks among them)."""
+    if timing is None or beat:
+        return None, None
+    pw_t = _kept_profile(timing.win, keep, grid, how)
+    first = _first_lobe_onset(pw_t, timing, grid, period, fs, threshold)
+    if first is not None or overridden:
+        return first, None
+    got = _cross_band_onset(pw_t, timing, onsets, grid, period, fs, threshold)
+    return (None, None) if got is None else got
 
 
 def _first_lobe_onset(pw_t: np.ndarray, timing: _ExitTiming, grid: _Grid, period: float,
@@ -1257,20 +1335,14 @@ class RobustDetector(DetectorBase):
         band_t = (band_x[0], min(0.95 * fs / 2, 2 * band_x[1] - band_x[0]))
         pow_t = (env_x if band_t == band_x else np.abs(analytic_band(x, fs, *band_t))) ** 2
         avgs = _averages(pow_e, pow_t, fs, t_exit, grid, how, p["min_passes"])
-        smooth = p["smooth"]
-        if smooth is None:
-            smooth = beat_period(avgs.avg_x, grid.tau, 0.6 * w_post)
-            if smooth:
-                warnings.append(f"the exit response rings with beats every {smooth * 1e3:.3g} "
-                                "ms: averaged profiles smoothed over one beat")
-        lobe_span = float(smooth or 0.0)
+        smooth, notes = _beat(p["smooth"], avgs.avg_x, grid.tau, 0.6 * w_post)
+        warnings += notes
         if smooth:
-            t_new, n_moved = unwrap_lobes(pow_t, fs, t_exit, smooth)
-            if n_moved:
-                t_exit = _align_exits(env_x, fs, t_new, T)
+            t_unwrapped, notes = _unwrap_beats(pow_t, env_x, fs, t_exit, T, smooth)
+            if notes:
+                t_exit = t_unwrapped
                 avgs = _averages(pow_e, pow_t, fs, t_exit, grid, how, p["min_passes"])
-                warnings.append(f"{n_moved} exit pick(s) moved by one beat onto the lobe "
-                                "the other passes were aligned on")
+                warnings += notes
         keep = avgs.keep
         n_out = int((~keep).sum())
         if n_out:
@@ -1283,41 +1355,23 @@ class RobustDetector(DetectorBase):
         # resolved (exit_timing_band), not in the exit band, whose low part also carries the
         # slow unloading hump and whose narrowness smears the onset over ~1/bandwidth
         cands = timing_bands(band_x, _entry_low(fs, context), fs)
-        best, onsets = _time_exit_in_bands(x, fs, cands, t_exit, grid, keep, T, thr, how,
-                                           lobe_span)
-        if best is None:
-            warnings.append("no band shows a clear exit onset: the exits are the exit band's "
-                            "aligned envelope peaks")
-        else:
-            band_t = best.band
-            warnings.append(f"exit onset timed in {band_t[0]:.0f}-{band_t[1]:.0f} Hz (of "
-                            f"{len(cands)} candidate bands, the best resolved: "
-                            f"+-{best.unc * 1e3:.2g} ms)")
-        timing, overridden = best, False
-        tau_c = best.tau_c if best is not None else 0.0
-        got = _high_band_override(imp, band_x, tau_c, band_t, grid, T, fs, thr, ker, lobe_span)
-        if got is not None:
-            timing, note = got
-            warnings.append(note)
-            overridden = True
-            tau_c = timing.tau_c
-        # 5. entry, and the exit's first lobe when it comes clearly after it
-        first: float | None = None
-        cross: tuple[float, float] | None = None  # its window (periods, before the shift)
-        if timing is not None and not smooth:
-            pw_t = _kept_profile(timing.win, keep, grid, how)
-            first = _first_lobe_onset(pw_t, timing, grid, T, fs, thr)
-            if first is None and not overridden:
-                got_x = _cross_band_onset(pw_t, timing, onsets, grid, T, fs, thr)
-                if got_x is not None:
-                    first, cross = got_x
+        timing, overridden, onsets, notes = _time_exit(x, fs, band_x, band_t, cands, imp,
+                                                       t_exit, grid, keep, T, thr, how, ker,
+                                                       smooth)
+        warnings += notes
+        tau_c = timing.tau_c if timing is not None else 0.0
+        # 5. entry; the exit's first lobe when it starts clearly after the entry
+        first, cross = _earlier_exit_lobe(timing, overridden, onsets, keep, grid, T, fs, thr,
+                                          how, smooth)
         t_exit = t_exit + tau_c
         grid = grid.shifted(tau_c)
         rise = 2.0 / (band_e[1] - band_e[0])
         raw_e = _kept_profile(avgs.win_e, keep, grid, how) if ker is not None else None
-        tau_a, strength = _entry_rise(avg_e, raw_e, grid.tau, thr, rise, w_pre, lobe_span)
-        moved_first = False
+        tau_a, strength = _entry_rise(avg_e, raw_e, grid.tau, thr, rise, w_pre, smooth)
+        # the halves' exit search window (periods, relative to the alignment before the
+        # shifts) and whether it moved with the shift to the first lobe
         win_w = timing.window if timing is not None else EXIT_WINDOW
+        moved_first = False
         move = _first_lobe_move(first, cross, timing, tau_c, tau_a, rise, T)
         if move is not None:
             shift, win_w, moved_first, note = move
@@ -1329,15 +1383,9 @@ class RobustDetector(DetectorBase):
         dt_avg = -tau_a if math.isfinite(tau_a) else math.nan
         rejected, ratio_i, halves = _entry_checks(dt_avg, strength, tau_a, rise, imp,
                                                   avgs.win_e[keep], grid, how, ker, T, band_e)
-        # 6. the interval itself, entry and exit, on independent halves of the passes
-        half_dt = (math.nan, math.nan)
-        if not rejected and timing is not None:
-            b = timing.band
-            half_dt = split_half_dt(avgs.win_e[keep], timing.win[keep], grid.tau, grid.base, T,
-                                    b[1] - b[0], p, rise, ker, lobe_span,
-                                    (win_w[0] - tau_c / T, win_w[1] - tau_c / T), moved_first)
         t_entry = np.full(t_exit.size, np.nan)
         conf = np.zeros(t_exit.size)
+        half_dt = (math.nan, math.nan)
         exit_rejected = ""
         dt_se: float | None = None
         consensus = mixture = False
@@ -1347,6 +1395,13 @@ class RobustDetector(DetectorBase):
         else:
             t_entry, conf = _per_pass_entries(avgs, grid, t_exit, tau_a, dt_avg, rise, thr,
                                               snr_x, strength, fs)
+            # 6. (3) the interval itself, entry and exit, on independent halves of the passes
+            if timing is not None:
+                b = timing.band
+                half_dt = split_half_dt(avgs.win_e[keep], timing.win[keep], grid.tau,
+                                        grid.base, T, b[1] - b[0], p, rise, ker, smooth,
+                                        (win_w[0] - tau_c / T, win_w[1] - tau_c / T),
+                                        moved_first)
             d = t_exit - t_entry
             dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
                 dt_avg, half_dt, d[np.isfinite(d)], band_e, sparse)
@@ -1354,21 +1409,20 @@ class RobustDetector(DetectorBase):
                 warnings.append(note)
             if exit_rejected:
                 t_entry, conf = _drop_picks(t_entry, conf, np.ones(t_entry.size, dtype=bool))
-        # 7. passes timing two lobes of the entry
-        if not rejected and not exit_rejected:
-            d = t_exit - t_entry
-            m_e, cut, why = entry_lobe_mixture(d, dt_avg, band_e)
-            if why:
-                warnings.append(why)
-                t_entry, conf = _drop_picks(t_entry, conf, np.isfinite(d) & (d < cut))
-                dt_avg, dt_se, consensus, mixture = m_e, None, False, True
+            else:
+                # 7. passes timing two lobes of the entry
+                m_e, cut, why = entry_lobe_mixture(d, dt_avg, band_e)
+                if why:
+                    warnings.append(why)
+                    t_entry, conf = _drop_picks(t_entry, conf, np.isfinite(d) & (d < cut))
+                    dt_avg, dt_se, consensus, mixture = m_e, None, False, True
         if t_exit.size < 10:
             warnings.append(f"only {t_exit.size} ball passes: the spread is poorly known")
         period = measured_period(t_exit, T)
         params = dict(p)
         params.update(exit_band=band_x, entry_band=band_e,
                       exit_timing_band=timing.band if timing is not None else band_t,
-                      smooth=lobe_span)
+                      smooth=smooth)
         return Detections(
             self.name, t_entry, t_exit, conf, dt_estimate=dt_avg, dt_stderr=dt_se,
             parameters=params, warnings=tuple(warnings),
