@@ -41,6 +41,9 @@ Method
    the shorter one, the interval is the longer group's: the entry is the first lobe
    (:func:`entry_lobe_mixture`, ``extra["entry_lobe_mixture"]``, a warning).
 
+:meth:`RobustDetector.detect` runs these steps in this order, one module-level function each
+(the private ``_`` helpers below the public ones).
+
 Timing errors against the model's kinematic ground truth (entry at the leading edge, exit at
 re-contact): docs/diagnosis.md, "Entry/exit detection and sizing".
 """
@@ -814,7 +817,8 @@ class _ExitTiming:
     tau_c : float
         Onset (s) relative to the exit alignment it was measured on.
     unc : float
-        Its timing uncertainty (s, :func:`exit_onset`).
+        Its timing uncertainty (s, :func:`exit_onset`); NaN when the impulse-check band
+        timed it (:func:`_high_band_override`, not estimated there).
     band : tuple of float
         The band (Hz) it was timed in.
     win : ndarray, shape (n_used, n_tau)
@@ -843,7 +847,9 @@ class _ImpulseBand:
     pw, pw_raw : ndarray, shape (n_tau,)
         Floor-removed average of the kept passes, beat-smoothed (when smoothing) and not.
     sig : float
-        Noise (robust sigma, units of x^2) of the averaged profile.
+        Noise (units of x^2) of the smoothed average: the standard error of the mean over
+        the kept passes' pre-entry baseline, never below the profile's own robust ripple
+        there.
     """
 
     band: tuple[float, float]
@@ -1026,7 +1032,7 @@ def _high_band_override(imp: _ImpulseBand, band_x: tuple[float, float], tau_c: f
     """The exit timed in the impulse-check band ``imp`` when it shows the impact clearly
     later than the onset ``tau_c`` (s, 0 when no band timed it) found in ``band_t`` (Hz),
     with its warning; None otherwise. Its uncertainty is not estimated (NaN)."""
-    # The strongest burst of those bands need not be the impact: where the resonance is
+    # The strongest burst of the candidate bands need not be the impact: where the resonance is
     # low (or above Nyquist) the ball's unloading rings it too, as one slow hump from the
     # entry to the impact. The impact is the *sharp* event, so when the band above the
     # exit band shows the exit clearly (>= EXIT_SIGMA), and its rise (within 0.1 period
@@ -1303,6 +1309,10 @@ class RobustDetector(DetectorBase):
     )
 
     def detect(self, signal: np.ndarray, fs: float, context: DetectionContext) -> Detections:
+        """Entry and exit instants (s) of every ball pass in ``signal`` (sampled at ``fs``,
+        Hz) and the entry-exit interval (s): the steps 1-7 of the module docstring, numbered
+        alike below. Raises ParameterError when too few exit impulses or complete passes
+        are found."""
         p = self.params
         how, thr = p["average"], p["threshold"]
         x = check_input(signal, fs, context)
