@@ -553,3 +553,28 @@ def test_robust_refuses_an_interval_from_a_handful_of_the_passes():
     assert not size_detections(hits, bearing=BEARING, fs=fs, rpm=rpm).resolvable
     full = get_detector("robust").detect(a.signal, fs, ctx)
     assert full.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+
+
+def test_an_earlier_lobe_that_is_the_entry_does_not_hide_another_bands_onset():
+    # candidates for an earlier exit onset are tried in order against the entry: the first
+    # lobe of the burst is refused when it starts within the entry's rise time of the entry
+    # (the walk went back over the unloading to the entry's own lobe), and the next
+    # candidate (another band's earlier onset of the impact) is then taken. Seen on a
+    # 2.35 mm / 678 rpm / 48 kHz model record: the exit was timed one lobe (0.74 ms) late
+    from bearingdx.detectors.robust import _ExitTiming, _first_lobe_move
+
+    T = 0.0247
+    timing = _ExitTiming(0.7e-3, 0.05e-3, (2000.0, 22800.0), np.zeros((2, 2)), (-0.03, 0.06))
+    tau_a, rise = -3.9e-3, 0.57e-3  # entry relative to the exit onset at tau_c
+    walk_to_entry = (0.7e-3 - 3.85e-3, None)  # 0.05 ms after the entry: its lobe
+    cross = (0.0, (-0.01, 0.01))  # the impact, 0.7 ms before the timed onset
+    got = _first_lobe_move([walk_to_entry, cross], timing, 0.7e-3, tau_a, rise, T)
+    assert got is not None
+    onset, shift, window, moved, note = got
+    assert onset == 0.0 and shift == pytest.approx(-0.7e-3)
+    assert window == cross[1] and not moved and "another candidate band" in note
+    # alone, the entry's lobe moves nothing; a valid first lobe is taken before the cross
+    assert _first_lobe_move([walk_to_entry], timing, 0.7e-3, tau_a, rise, T) is None
+    first = (0.1e-3, None)
+    got = _first_lobe_move([first, cross], timing, 0.7e-3, tau_a, rise, T)
+    assert got[0] == 0.1e-3 and got[3] and "another candidate band" not in got[4]

@@ -1094,21 +1094,29 @@ def _time_exit(x: np.ndarray, fs: float, band_x: tuple[float, float],
 def _earlier_exit_lobe(timing: _ExitTiming | None, overridden: bool,
                        onsets: list[tuple[float, float]], keep: np.ndarray, grid: _Grid,
                        period: float, fs: float, threshold: float, how: str, beat: float
-                       ) -> tuple[float | None, tuple[float, float] | None]:
-    """A candidate exit onset (s, same alignment as ``timing``) earlier than ``timing``'s:
-    the first lobe of its burst (:func:`_first_lobe_onset`), else, when the candidate bands
-    timed it, the timing band's rise near another band's clearly earlier onset
-    (:func:`_cross_band_onset`), with that search window (periods; else None). (None, None)
-    without a timing band or when the profiles are beat-smoothed (``beat`` > 0: the lobes
-    are merged, :func:`exit_onset` picks among them)."""
+                       ) -> list[tuple[float, tuple[float, float] | None]]:
+    """Candidate exit onsets (s, same alignment as ``timing``) earlier than ``timing``'s, in
+    the order they are tried against the entry (:func:`_first_lobe_move`): the first lobe
+    of its burst (:func:`_first_lobe_onset`), then, unless the high band overrode the
+    timing, the timing band's rise near another band's clearly earlier onset
+    (:func:`_cross_band_onset`); each with its cross-band search window (periods; None for
+    the first lobe). Empty without a timing band or when the profiles are beat-smoothed
+    (``beat`` > 0: the lobes are merged, :func:`exit_onset` picks among them)."""
     if timing is None or beat:
-        return None, None
+        return []
     pw_t = _kept_profile(timing.win, keep, grid, how)
+    out: list[tuple[float, tuple[float, float] | None]] = []
     first = _first_lobe_onset(pw_t, timing, grid, period, fs, threshold)
-    if first is not None or overridden:
-        return first, None
-    got = _cross_band_onset(pw_t, timing, onsets, grid, period, fs, threshold)
-    return (None, None) if got is None else got
+    if first is not None:
+        out.append((first, None))
+    if not overridden:
+        # tried when the first-lobe walk gave nothing, and also when what it gave proves to
+        # be the entry's lobe (it can walk back over the unloading to the entry): that
+        # candidate must not hide another band's earlier onset of the impact
+        got = _cross_band_onset(pw_t, timing, onsets, grid, period, fs, threshold)
+        if got is not None:
+            out.append(got)
+    return out
 
 
 def _first_lobe_onset(pw_t: np.ndarray, timing: _ExitTiming, grid: _Grid, period: float,
@@ -1154,34 +1162,39 @@ def _cross_band_onset(pw_t: np.ndarray, timing: _ExitTiming,
     return None
 
 
-def _first_lobe_move(first: float | None, cross: tuple[float, float] | None,
+def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
                      timing: _ExitTiming | None, tau_c: float, tau_a: float, rise: float,
-                     period: float) -> tuple[float, tuple[float, float], bool, str] | None:
-    """Whether the exit onset moves to the earlier lobe ``first`` (s, relative to the
-    alignment before the shifts; ``cross`` its cross-band search window in periods, else
-    None), given the entry ``tau_a`` (s, relative to the exit ``tau_c``) and the entry's
-    rise time ``rise`` (s). Returns (the shift (s, negative: earlier), the halves' exit
-    search window (periods, before the shifts), whether the window was moved with the
-    shift, warning) when it moves, else None."""
-    if first is None or timing is None or not math.isfinite(tau_a) \
-            or not first - tau_c > tau_a + rise:
+                     period: float
+                     ) -> tuple[float, float, tuple[float, float], bool, str] | None:
+    """Whether the exit onset moves to an earlier lobe: the first of the ``candidates``
+    (:func:`_earlier_exit_lobe`: onset s, relative to the alignment before the shifts, and
+    its cross-band search window in periods or None) that starts more than the entry's rise
+    time ``rise`` (s) after the entry ``tau_a`` (s, relative to the exit ``tau_c``).
+    Returns (the new onset, the shift (s, negative: earlier), the halves' exit search
+    window (periods, before the shifts), whether the window was moved with the shift,
+    warning) when it moves, else None."""
+    if timing is None or not math.isfinite(tau_a):
         return None
-    # the earlier lobe starts more than the entry's own rise time (2 / B of the
-    # entry band) after the entry: it is not the entry's lobe but the first lobe of
-    # the exit's response, whose onset is the impact
-    shift = first - tau_c
-    note = (f"exit onset moved {-shift * 1e3:.3g} ms earlier, to the first lobe "
-            "of the exit's response (its largest lobe comes later: modes "
-            "ringing up after the impact)"
-            + ("; another candidate band's onset showed it" if cross else ""))
-    if cross is not None:
-        # relative to the alignment before the shifts: the halves' window below
-        # subtracts the total shift (tau_c)
-        return shift, cross, False, note
-    # (as measured in docs/diagnosis.md: this moves the halves' window |shift|
-    # later than the full record's - see "Consistency gates")
-    w = timing.window
-    return shift, (w[0] - shift / period, w[1] - shift / period), True, note
+    for first, cross in candidates:
+        if not first - tau_c > tau_a + rise:
+            continue
+        # the earlier lobe starts more than the entry's own rise time (2 / B of the
+        # entry band) after the entry: it is not the entry's lobe but the first lobe of
+        # the exit's response, whose onset is the impact
+        shift = first - tau_c
+        note = (f"exit onset moved {-shift * 1e3:.3g} ms earlier, to the first lobe "
+                "of the exit's response (its largest lobe comes later: modes "
+                "ringing up after the impact)"
+                + ("; another candidate band's onset showed it" if cross else ""))
+        if cross is not None:
+            # relative to the alignment before the shifts: the halves' window below
+            # subtracts the total shift (tau_c)
+            return first, shift, cross, False, note
+        # (as measured in docs/diagnosis.md: this moves the halves' window |shift|
+        # later than the full record's - see "Consistency gates")
+        w = timing.window
+        return first, shift, (w[0] - shift / period, w[1] - shift / period), True, note
+    return None
 
 
 def _entry_checks(dt: float, strength: float, tau_a: float, rise: float, imp: _ImpulseBand,
@@ -1371,8 +1384,8 @@ class RobustDetector(DetectorBase):
         warnings += notes
         tau_c = timing.tau_c if timing is not None else 0.0
         # 5. entry; the exit's first lobe when it starts clearly after the entry
-        first, cross = _earlier_exit_lobe(timing, overridden, onsets, keep, grid, T, fs, thr,
-                                          how, smooth)
+        earlier = _earlier_exit_lobe(timing, overridden, onsets, keep, grid, T, fs, thr, how,
+                                     smooth)
         t_exit = t_exit + tau_c
         grid = grid.shifted(tau_c)
         rise = 2.0 / (band_e[1] - band_e[0])
@@ -1382,14 +1395,13 @@ class RobustDetector(DetectorBase):
         # shifts) and whether it moved with the shift to the first lobe
         win_w = timing.window if timing is not None else EXIT_WINDOW
         moved_first = False
-        move = _first_lobe_move(first, cross, timing, tau_c, tau_a, rise, T)
+        move = _first_lobe_move(earlier, timing, tau_c, tau_a, rise, T)
         if move is not None:
-            shift, win_w, moved_first, note = move
+            tau_c, shift, win_w, moved_first, note = move
             warnings.append(note)
             t_exit = t_exit + shift
             grid = grid.shifted(shift)
             tau_a = tau_a - shift
-            tau_c = first
         dt_avg = -tau_a if math.isfinite(tau_a) else math.nan
         rejected, ratio_i, halves = _entry_checks(dt_avg, strength, tau_a, rise, imp,
                                                   avgs.win_e[keep], grid, how, ker, T, band_e)
