@@ -578,3 +578,23 @@ def test_an_earlier_lobe_that_is_the_entry_does_not_hide_another_bands_onset():
     first = (0.1e-3, None)
     got = _first_lobe_move([first, cross], timing, 0.7e-3, tau_a, rise, T)
     assert got[0] == 0.1e-3 and got[3] and "another candidate band" not in got[4]
+
+
+def test_passes_hit_by_unrelated_bursts_are_left_out_and_do_not_bias_the_interval():
+    # three bursts 40 x the record's rms (an unrelated impact, a cable knock) land in three
+    # passes: those passes' windows carry far more energy than the others, so they are left
+    # out of the synchronous average (and the warning says so); the interval is unchanged
+    fs, rpm, dt = 48000, 1200, 0.6e-3
+    ctx = _ctx(rpm, fs)
+    rec = double_impact_signal(fs, 1.0, ctx.fault_period, dt, snr_db=10, seed=0, jitter=0.005)
+    x = np.asarray(rec.signal, dtype=float).copy()
+    rng = np.random.default_rng(5)
+    for t in rng.uniform(0.1, 0.9, 3):
+        i, n = int(t * fs), int(0.002 * fs)
+        x[i:i + n] += 40 * np.std(rec.signal) * rng.standard_normal(n)
+    clean = get_detector("robust").detect(rec.signal, fs, ctx)
+    hit = get_detector("robust").detect(x, fs, ctx)
+    assert any("left out of the average" in w for w in hit.warnings)
+    assert not any("left out of the average" in w for w in clean.warnings)
+    assert hit.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+    assert hit.dt_best == pytest.approx(clean.dt_best, abs=1.0 / fs)
