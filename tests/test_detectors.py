@@ -598,3 +598,25 @@ def test_passes_hit_by_unrelated_bursts_are_left_out_and_do_not_bias_the_interva
     assert not any("left out of the average" in w for w in clean.warnings)
     assert hit.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
     assert hit.dt_best == pytest.approx(clean.dt_best, abs=1.0 / fs)
+
+
+def test_one_knock_in_one_pass_does_not_move_the_exit_to_the_high_band():
+    # the exit rings a 4.5 kHz mode inside the exit band; one unrelated 15 kHz knock lands
+    # 1 ms after one pass's exit (of ~118). Its power in that pass is enough to make a
+    # significant burst in the average above the exit band, which the high-band rule would
+    # take for the impact (dt 1.6 ms); but it shows in one half of the passes only
+    # (4.8 against 1176 sigma), an impact in both
+    fs, rpm, dt = 48000, 1000, 0.6e-3
+    ctx = DetectionContext.create(BEARING, rpm, band_hz=(2000.0, 6000.0))
+    s = double_impact_signal(fs, 2.0, ctx.fault_period, dt, snr_db=10, seed=1, jitter=0.005,
+                             f_entry=4000.0, entry_amp=0.5, f_exit=4500.0, exit_amp=1.0,
+                             exit_lf_share=0.3)
+    x = np.asarray(s.signal, dtype=float).copy()
+    t = np.arange(int(0.003 * fs)) / fs
+    knock = np.exp(-0.03 * 2 * np.pi * 15000 * t) * np.sin(2 * np.pi * 15000 * t)
+    i0 = int((s.t_exit[40] + 1.0e-3) * fs)
+    x[i0:i0 + knock.size] += 30 * np.std(s.signal) * knock
+    det = get_detector("robust").detect(x, fs, ctx)
+    assert not any("exit impact timed in" in w for w in det.warnings)
+    assert not any("left out of the average" in w for w in det.warnings)  # not an outlier
+    assert det.dt_best == pytest.approx(dt, abs=_tol(dt, fs))

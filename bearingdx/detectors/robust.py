@@ -473,6 +473,12 @@ def _smoothed(profile: np.ndarray, kernel: np.ndarray | None) -> np.ndarray:
     return profile if kernel is None else np.convolve(profile, kernel, mode="same")
 
 
+#: A burst that recurs in every pass is about as strong in the average of the odd passes as
+#: in that of the even ones: the weaker half must reach this fraction of the stronger's
+#: power (half its amplitude); one unrelated impulse in one pass's window shows in one
+#: half only.
+HALVES_BALANCE = 0.25
+
 #: Significance (robust sigmas of the pre-entry baseline) the entry rise must reach in each
 #: half (odd / even passes) of the record: 3 sigma, a one-sided false-alarm probability of
 #: ~1e-3 per half for Gaussian noise, so both halves together ~1e-6.
@@ -517,16 +523,14 @@ def impulse_ratio(pw: np.ndarray, tau: np.ndarray, tau_a: float, rise: float,
     return e_a / max(e_c, 1e-300)
 
 
-def split_half_entry(win: np.ndarray, base_mask: np.ndarray, tau: np.ndarray, how: str,
-                     tau_a: float, rise: float, smooth_kernel: np.ndarray | None
-                     ) -> tuple[float, float]:
-    """Significance of the entry rise at ``tau_a`` (s, relative to the exit) on the averages
-    of the odd and of the even passes separately: each half's peak power within
-    [tau_a - rise / 4, tau_a + rise] (and before half the interval) over the robust sigma of
-    that half's pre-entry baseline. A real entry stands out in both independent halves; a
-    rise made by a few passes or by noise does not."""
+def halves_peak_sigma(win: np.ndarray, base_mask: np.ndarray, how: str, sel: np.ndarray,
+                      smooth_kernel: np.ndarray | None) -> tuple[float, float]:
+    """Peak power within ``sel`` (a boolean mask over the window samples) of the averages
+    of the odd and of the even passes of ``win`` separately, each over the robust sigma of
+    that half's baseline ``base_mask``: whether an event recurs in independent halves of the
+    passes, as one in every pass does, or was made by a few passes. NaN when a half has
+    fewer than two passes or ``sel`` is empty."""
     out = []
-    sel = (tau >= tau_a - 0.25 * rise) & (tau <= min(tau_a + rise, 0.5 * tau_a))
     for rows in (win[0::2], win[1::2]):
         if rows.shape[0] < 2 or not sel.any():
             return math.nan, math.nan
@@ -534,6 +538,18 @@ def split_half_entry(win: np.ndarray, base_mask: np.ndarray, tau: np.ndarray, ho
         _, sig = robust_floor(prof[base_mask])
         out.append(float(prof[sel].max()) / max(sig, 1e-300))
     return out[0], out[1]
+
+
+def split_half_entry(win: np.ndarray, base_mask: np.ndarray, tau: np.ndarray, how: str,
+                     tau_a: float, rise: float, smooth_kernel: np.ndarray | None
+                     ) -> tuple[float, float]:
+    """Significance of the entry rise at ``tau_a`` (s, relative to the exit) on the averages
+    of the odd and of the even passes separately (:func:`halves_peak_sigma`): each half's
+    peak power within [tau_a - rise / 4, tau_a + rise] (and before half the interval). A
+    real entry stands out in both independent halves; a rise made by a few passes or by
+    noise does not."""
+    sel = (tau >= tau_a - 0.25 * rise) & (tau <= min(tau_a + rise, 0.5 * tau_a))
+    return halves_peak_sigma(win, base_mask, how, sel, smooth_kernel)
 
 
 def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
@@ -1026,12 +1042,16 @@ def _time_exit_in_bands(x: np.ndarray, fs: float, cands: list[tuple[float, float
 
 
 def _high_band_override(imp: _ImpulseBand, band_x: tuple[float, float], tau_c: float,
-                        band_t: tuple[float, float], grid: _Grid, period: float, fs: float,
-                        threshold: float, kernel: np.ndarray | None, lobe_span: float
+                        band_t: tuple[float, float], grid: _Grid, keep: np.ndarray, how: str,
+                        period: float, fs: float, threshold: float,
+                        kernel: np.ndarray | None, lobe_span: float
                         ) -> tuple[_ExitTiming, str] | None:
     """The exit timed in the impulse-check band ``imp`` when it shows the impact clearly
     later than the onset ``tau_c`` (s, 0 when no band timed it) found in ``band_t`` (Hz),
-    with its warning; None otherwise. Its uncertainty is not estimated (NaN)."""
+    and the later burst recurs in both the odd and the even ``keep`` passes
+    (:func:`halves_peak_sigma` >= ``HALF_SIGMA`` in each, the weaker >= ``HALVES_BALANCE``
+    of the stronger), with its warning; None otherwise. Its
+    uncertainty is not estimated (NaN)."""
     # The strongest burst of the candidate bands need not be the impact: where the resonance is
     # low (or above Nyquist) the ball's unloading rings it too, as one slow hump from the
     # entry to the impact. The impact is the *sharp* event, so when the band above the
@@ -1053,6 +1073,14 @@ def _high_band_override(imp: _ImpulseBand, band_x: tuple[float, float], tau_c: f
                        threshold, window=win_wi, lobe_span=lobe_span)
     tau_i = got_i[0] if got_i is not None else tau_c
     if not tau_i - tau_c > 3.0 / fs:
+        return None
+    # the impact recurs in every pass, so both halves of the passes show it about equally;
+    # one unrelated impulse (a knock) that landed in one pass's window can make the
+    # average's high-band burst on its own, in one half only
+    sel = (tau >= tau_i) & (tau <= tau[j_pk] + 0.5 * half * period)
+    h = halves_peak_sigma(imp.win[keep], grid.base, how, sel, kernel)
+    if not (all(math.isfinite(v) and v >= HALF_SIGMA for v in h)
+            and min(h) >= HALVES_BALANCE * max(h)):
         return None
     note = (f"exit impact timed in {band_i[0]:.0f}-{band_i[1]:.0f} Hz, "
             f"{(tau_i - tau_c) * 1e3:.3g} ms after the rise in "
@@ -1084,8 +1112,8 @@ def _time_exit(x: np.ndarray, fs: float, band_x: tuple[float, float],
         notes = [f"exit onset timed in {band_t[0]:.0f}-{band_t[1]:.0f} Hz (of {len(cands)} "
                  f"candidate bands, the best resolved: +-{best.unc * 1e3:.2g} ms)"]
     tau_c = best.tau_c if best is not None else 0.0
-    got = _high_band_override(imp, band_x, tau_c, band_t, grid, period, fs, threshold,
-                              kernel, beat)
+    got = _high_band_override(imp, band_x, tau_c, band_t, grid, keep, how, period, fs,
+                              threshold, kernel, beat)
     if got is None:
         return best, False, onsets, notes
     return got[0], True, onsets, notes + [got[1]]
