@@ -18,7 +18,9 @@ Method
    (:func:`timing_bands`): the instant the impact's own amplitude reaches half its peak
    above the pedestal the unloading left (powers add), on the unsmoothed average; with beats,
    the lobe rising most above the profile one beat earlier. The band above the exit band
-   overrides it when it shows the impact clearly later (the earlier rise was the unloading).
+   overrides it when it shows the impact clearly later (the earlier rise was the unloading)
+   and that burst recurs in the odd and in the even passes alike (one knock in one pass can
+   make it on its own).
 5. Entry instant: the first significant rise of the averaged entry envelope before the exit,
    found on the (beat-smoothed) average and timed at its half height on the unsmoothed one;
    the step/impulse and split-half checks decide whether it is an entry at all, and an
@@ -27,7 +29,8 @@ Method
    of the same burst that starts clearly after the entry, the exit onset is that first
    lobe's (:func:`first_lobe_of_burst`); so is it when another candidate timing band's
    onset comes clearly earlier (beyond 3 combined sigmas: an impact starts its response in
-   every band at once) and the chosen band shows a rise there. The same picking on each
+   every band at once) and the chosen band shows a rise there - tried when the first lobe
+   is not one, or proves to be the entry's own. The same picking on each
    pass, guided by the average, gives per-pass entry times.
 6. The interval is measured again on the odd and on the even passes
    (:func:`split_half_dt`); a significant disagreement beyond 10 % of dt becomes the
@@ -39,7 +42,9 @@ Method
 7. When the per-pass intervals form two tight groups further apart than the entry band
    resolves (the passes timed two lobes of the entry's response) and the average sits on
    the shorter one, the interval is the longer group's: the entry is the first lobe
-   (:func:`entry_lobe_mixture`, ``extra["entry_lobe_mixture"]``, a warning).
+   (:func:`entry_lobe_mixture`, ``extra["entry_lobe_mixture"]``, a warning). A record
+   holding many passes of which fewer than ``SPARSE_PASSES`` show an exit impulse is not
+   measured (the halves cannot check it).
 
 :meth:`RobustDetector.detect` runs these steps in this order, one module-level function each
 (the private ``_`` helpers below the public ones).
