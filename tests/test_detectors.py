@@ -620,3 +620,23 @@ def test_one_knock_in_one_pass_does_not_move_the_exit_to_the_high_band():
     assert not any("exit impact timed in" in w for w in det.warnings)
     assert not any("left out of the average" in w for w in det.warnings)  # not an outlier
     assert det.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+
+
+def test_halves_exit_lobe_takes_the_half_whose_exit_is_the_first_lobe():
+    from bearingdx.detectors.robust import halves_exit_lobe
+
+    band = (628.0, 2500.0)  # 1/B = 0.53 ms
+    # odd passes: exit -0.36 ms, entry -1.63 ms (dt 1.28); even: exit 0.0, entry -1.83 (dt
+    # 1.84); the full average read 1.69 ms, near the later exit's half: it followed that lobe
+    halves = ((-0.355e-3, -1.631e-3), (0.003e-3, -1.833e-3))
+    d, why = halves_exit_lobe(1.694e-3, halves, band)
+    assert d == pytest.approx(1.276e-3) and "earlier-exit half" in why
+    # the full average already on the earlier exit's half: nothing to do
+    assert halves_exit_lobe(1.30e-3, halves, band)[1] == ""
+    # halves whose entries differ more than their exits: the disagreement is not the exit's
+    entry_split = ((0.0, -3.18e-3), (0.002e-3, -4.16e-3))
+    assert halves_exit_lobe(4.1e-3, entry_split, band)[1] == ""
+    # an earlier-exit half the entry band cannot resolve (or negative) is no interval
+    unresolved = ((-3.30e-3, -3.478e-3), (-3.795e-3, -3.487e-3))
+    assert halves_exit_lobe(3.48e-3, unresolved, band)[1] == ""
+    assert halves_exit_lobe(1.694e-3, ((math.nan, -1.6e-3), (0.0, -1.8e-3)), band)[1] == ""

@@ -557,21 +557,22 @@ def split_half_entry(win: np.ndarray, base_mask: np.ndarray, tau: np.ndarray, ho
     return halves_peak_sigma(win, base_mask, how, sel, smooth_kernel)
 
 
-def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
-                  base_mask: np.ndarray, period: float, bandwidth: float, p: dict,
-                  rise: float, smooth_kernel: np.ndarray | None, lobe_span: float,
-                  window: tuple[float, float], first_lobe: bool = False
-                  ) -> tuple[float, float]:
-    """Entry-exit interval (s) measured on the averages of the odd and of the even passes
-    separately, each with the full record's rules: the exit onset in the timing band
-    (windows ``win_t``, :func:`exit_onset` within the full record's search ``window``,
-    periods, relative to its exit at tau = 0) and the entry as the first significant rise of the
-    entry band (windows ``win_e``, :func:`entry_onset`, on the beat-smoothed average,
-    timed on the unsmoothed one). NaN for a half where either event is not found."""
+def split_half_events(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
+                      base_mask: np.ndarray, period: float, bandwidth: float, p: dict,
+                      rise: float, smooth_kernel: np.ndarray | None, lobe_span: float,
+                      window: tuple[float, float], first_lobe: bool = False
+                      ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Exit and entry onsets (s, relative to the full record's exit at tau = 0) measured on
+    the averages of the odd and of the even passes separately, each with the full record's
+    rules: the exit onset in the timing band (windows ``win_t``, :func:`exit_onset` within
+    the full record's search ``window``, periods) and the entry as the first significant rise
+    of the entry band (windows ``win_e``, :func:`entry_onset`, on the beat-smoothed average,
+    timed on the unsmoothed one). ((exit, entry) of the odd passes, of the even ones); NaN
+    where an event is not found."""
     out = []
     for sl in (slice(0, None, 2), slice(1, None, 2)):
         if win_e[sl].shape[0] < 2:
-            return math.nan, math.nan
+            return (math.nan, math.nan), (math.nan, math.nan)
         pw_t = power_profile(win_t[sl], base_mask, p["average"])
         got = exit_onset(pw_t, tau, base_mask, period, bandwidth, p["threshold"],
                          window=window, lobe_span=lobe_span, first_lobe=first_lobe)
@@ -579,8 +580,28 @@ def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
         tau_a, _ = _entry_rise(_smoothed(raw, smooth_kernel),
                                raw if smooth_kernel is not None else None, tau,
                                p["threshold"], rise, p["max_dt_fraction"] * period, lobe_span)
-        out.append(got[0] - tau_a if got is not None and math.isfinite(tau_a) else math.nan)
+        out.append((got[0] if got is not None else math.nan, tau_a))
     return out[0], out[1]
+
+
+def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
+                  base_mask: np.ndarray, period: float, bandwidth: float, p: dict,
+                  rise: float, smooth_kernel: np.ndarray | None, lobe_span: float,
+                  window: tuple[float, float], first_lobe: bool = False
+                  ) -> tuple[float, float]:
+    """Entry-exit interval (s) measured on the averages of the odd and of the even passes
+    separately (:func:`split_half_events`, same arguments). NaN for a half where either
+    event is not found."""
+    halves = split_half_events(win_e, win_t, tau, base_mask, period, bandwidth, p, rise,
+                               smooth_kernel, lobe_span, window, first_lobe)
+    return _half_intervals(halves)
+
+
+def _half_intervals(halves: tuple[tuple[float, float], tuple[float, float]]
+                    ) -> tuple[float, float]:
+    """Exit minus entry (s) of each half's (exit, entry) onsets (NaN propagates)."""
+    (x0, a0), (x1, a1) = halves
+    return x0 - a0, x1 - a1
 
 
 #: Fewest exit impulses a record that holds at least twice as many passes must show for its
@@ -734,6 +755,36 @@ def entry_lobe_mixture(per_pass: np.ndarray, dt: float, band_e: tuple[float, flo
         f"and the average was timed on the later one: the entry is the first lobe (the "
         f"de-stressing starts there), so the interval is {m * 1e3:.4g} ms, the median of the "
         "passes that timed it")
+
+
+def halves_exit_lobe(dt: float, halves: tuple[tuple[float, float], tuple[float, float]],
+                     band_e: tuple[float, float]) -> tuple[float, str]:
+    """The interval of the half whose exit is the earlier lobe, when the halves disagree.
+
+    ``halves`` are the odd and even passes' (exit, entry) onsets (s,
+    :func:`split_half_events`), ``dt`` (s) the full record's interval, which
+    :func:`halves_gate` found the halves to disagree about. When the halves' exits differ
+    more than their entries (the disagreement is in the exit: one half timed it on a later
+    lobe of the impact's ringing) and the full average lies nearer the half with the later
+    exit, the full average followed that lobe; the impact starts at the first lobe (as in
+    :func:`first_lobe_of_burst`), so the interval is the earlier-exit half's, provided it is
+    one the entry band resolves (:func:`entry_resolution_gate`). Returns (that interval,
+    warning) then, else (NaN, '')."""
+    (x0, a0), (x1, a1) = halves
+    if not all(math.isfinite(v) for v in (x0, a0, x1, a1, dt)):
+        return math.nan, ""
+    if not abs(x0 - x1) > abs(a0 - a1):
+        return math.nan, ""
+    early, late = ((x0, a0), (x1, a1)) if x0 < x1 else ((x1, a1), (x0, a0))
+    d_early, d_late = early[0] - early[1], late[0] - late[1]
+    if not abs(dt - d_late) < abs(dt - d_early) or d_early <= 0 \
+            or entry_resolution_gate(d_early, band_e):
+        return math.nan, ""
+    return d_early, (f"the odd and even passes time the exit {abs(x0 - x1) * 1e3:.3g} ms apart "
+                     f"(their entries {abs(a0 - a1) * 1e3:.3g} ms) and the full average "
+                     f"followed the later one ({dt * 1e3:.4g} ms): the impact starts at the "
+                     f"first lobe, so the interval is the earlier-exit half's, "
+                     f"{d_early * 1e3:.4g} ms")
 
 
 def entry_resolution_gate(dt: float, band_e: tuple[float, float]) -> str:
@@ -1300,24 +1351,31 @@ def _own_stderr(per_pass: np.ndarray) -> float:
     return float(np.std(per_pass, ddof=1)) / math.sqrt(n_ok) if n_ok > 1 else 0.0
 
 
-def _halves_decision(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray,
-                     band_e: tuple[float, float], sparse: str
+def _halves_decision(dt: float, halves: tuple[tuple[float, float], tuple[float, float]],
+                     per_pass: np.ndarray, band_e: tuple[float, float], sparse: str
                      ) -> tuple[float, float | None, str, bool, str]:
-    """The interval after the split-half checks: refused (:func:`halves_gate`, or the
-    ``sparse`` reason), given the halves' ambiguity as standard error, or replaced by the
-    halves' consensus (:func:`halves_consensus`). ``per_pass`` are the finite per-pass
-    intervals (s). Returns (interval (s, NaN when refused), its standard error (s) or None,
-    the refusal reason, whether the consensus was used, the warning to show or '')."""
+    """The interval after the split-half checks on the halves' (exit, entry) onsets
+    ``halves`` (:func:`split_half_events`): refused (:func:`halves_gate`, or the ``sparse``
+    reason), given the halves' ambiguity as standard error (and the earlier-exit half's
+    interval when the full average followed a later exit lobe, :func:`halves_exit_lobe`),
+    or replaced by the halves' consensus (:func:`halves_consensus`). ``per_pass`` are the
+    finite per-pass intervals (s). Returns (interval (s, NaN when refused), its standard
+    error (s) or None, the refusal reason, whether the consensus was used, the warnings to
+    show, '; '-joined, or '')."""
+    half_dt = _half_intervals(halves)
     exit_rejected, amb = halves_gate(dt, half_dt, per_pass)
     exit_rejected = sparse or exit_rejected
     if exit_rejected:
         return math.nan, None, exit_rejected, False, exit_rejected
     if amb > 0:
-        return dt, max(_own_stderr(per_pass), amb), "", False, (
-            f"the odd and even passes give intervals {half_dt[0] * 1e3:.4g} and "
-            f"{half_dt[1] * 1e3:.4g} ms, further apart than their scatter allows: "
-            f"the events are not pinned to better than +-{amb * 1e3:.2g} ms, which "
-            "is the interval's standard error here")
+        note = (f"the odd and even passes give intervals {half_dt[0] * 1e3:.4g} and "
+                f"{half_dt[1] * 1e3:.4g} ms, further apart than their scatter allows: "
+                f"the events are not pinned to better than +-{amb * 1e3:.2g} ms, which "
+                "is the interval's standard error here")
+        d_early, why = halves_exit_lobe(dt, halves, band_e)
+        if why:
+            dt, note = d_early, note + "; " + why
+        return dt, max(_own_stderr(per_pass), amb), "", False, note
     m_h, why = halves_consensus(dt, half_dt, per_pass, band_e)
     if not why:
         return dt, None, "", False, ""
@@ -1440,7 +1498,8 @@ class RobustDetector(DetectorBase):
                                                   avgs.win_e[keep], grid, how, ker, T, band_e)
         t_entry = np.full(t_exit.size, np.nan)
         conf = np.zeros(t_exit.size)
-        half_dt = (math.nan, math.nan)
+        half_ev = ((math.nan, math.nan), (math.nan, math.nan))
+        half_dt = _half_intervals(half_ev)
         exit_rejected = ""
         dt_se: float | None = None
         consensus = mixture = False
@@ -1453,13 +1512,14 @@ class RobustDetector(DetectorBase):
             # 6. (3) the interval itself, entry and exit, on independent halves of the passes
             if timing is not None:
                 b = timing.band
-                half_dt = split_half_dt(avgs.win_e[keep], timing.win[keep], grid.tau,
-                                        grid.base, T, b[1] - b[0], p, rise, ker, smooth,
-                                        (win_w[0] - tau_c / T, win_w[1] - tau_c / T),
-                                        moved_first)
+                half_ev = split_half_events(avgs.win_e[keep], timing.win[keep], grid.tau,
+                                            grid.base, T, b[1] - b[0], p, rise, ker, smooth,
+                                            (win_w[0] - tau_c / T, win_w[1] - tau_c / T),
+                                            moved_first)
+                half_dt = _half_intervals(half_ev)
             d = t_exit - t_entry
             dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
-                dt_avg, half_dt, d[np.isfinite(d)], band_e, sparse)
+                dt_avg, half_ev, d[np.isfinite(d)], band_e, sparse)
             if note:
                 warnings.append(note)
             if exit_rejected:
