@@ -249,16 +249,23 @@ def test_cwru_234_burst_before_the_exit_is_not_an_entry():
                                                 rel=0.01)
 
 
+def _two_mode_record(fs, dt, entry_amp, f_exit):
+    """A 2 s, 10 dB, 1000 rpm double-impact record whose entry rings a 4 kHz mode inside the
+    (2-6 kHz) exit band and whose exit rings ``f_exit`` (Hz), with its context."""
+    ctx = DetectionContext.create(BEARING, 1000, band_hz=(2000.0, 6000.0))
+    s = double_impact_signal(fs, 2.0, ctx.fault_period, dt, snr_db=10, seed=1, jitter=0.005,
+                             f_entry=4000.0, entry_amp=entry_amp, f_exit=f_exit, exit_amp=1.0,
+                             exit_lf_share=0.3)
+    return ctx, s
+
+
 def test_robust_times_the_impact_not_the_unloading_hump():
     # the unloading rings a 4 kHz mode inside the exit band harder than the impact does
     # (as in the model when its 15 kHz resonance is weak or out of band); the impact rings a
     # 15 kHz mode above the exit band. Truth: t_C - t_A = 0.6 ms by construction. Aligning on
     # the exit band's strongest burst alone times the exit at the unloading (0.13 ms here).
-    fs, rpm, dt = 48000, 1000, 0.6e-3
-    ctx = DetectionContext.create(BEARING, rpm, band_hz=(2000.0, 6000.0))
-    s = double_impact_signal(fs, 2.0, ctx.fault_period, dt, snr_db=10, seed=1, jitter=0.005,
-                             f_entry=4000.0, entry_amp=1.0, f_exit=15000.0, exit_amp=1.0,
-                             exit_lf_share=0.3)
+    fs, dt = 48000, 0.6e-3
+    ctx, s = _two_mode_record(fs, dt, entry_amp=1.0, f_exit=15000.0)
     det = get_detector("robust").detect(s.signal, fs, ctx)
     assert any("exit impact timed in" in w for w in det.warnings)
     assert det.parameters["exit_timing_band"][0] == pytest.approx(6000.0)
@@ -606,11 +613,8 @@ def test_one_knock_in_one_pass_does_not_move_the_exit_to_the_high_band():
     # significant burst in the average above the exit band, which the high-band rule would
     # take for the impact (dt 1.6 ms); but it shows in one half of the passes only
     # (4.8 against 1176 sigma), an impact in both
-    fs, rpm, dt = 48000, 1000, 0.6e-3
-    ctx = DetectionContext.create(BEARING, rpm, band_hz=(2000.0, 6000.0))
-    s = double_impact_signal(fs, 2.0, ctx.fault_period, dt, snr_db=10, seed=1, jitter=0.005,
-                             f_entry=4000.0, entry_amp=0.5, f_exit=4500.0, exit_amp=1.0,
-                             exit_lf_share=0.3)
+    fs, dt = 48000, 0.6e-3
+    ctx, s = _two_mode_record(fs, dt, entry_amp=0.5, f_exit=4500.0)
     x = np.asarray(s.signal, dtype=float).copy()
     t = np.arange(int(0.003 * fs)) / fs
     knock = np.exp(-0.03 * 2 * np.pi * 15000 * t) * np.sin(2 * np.pi * 15000 * t)
