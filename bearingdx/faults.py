@@ -99,12 +99,18 @@ def _db(ratio: float) -> float:
     return 10 * math.log10(ratio) if ratio > 1e-30 else -300.0
 
 
+def _family_pvalues(ratio: np.ndarray, n_bins: np.ndarray) -> np.ndarray:
+    """Probability that the largest of ``n_bins`` noise bins exceeds ``ratio`` x median,
+    elementwise (1 where ``ratio`` is not a positive number)."""
+    r = np.asarray(ratio, dtype=float)
+    ok = np.isfinite(r) & (r > 0)
+    per_bin = np.minimum(2.0 ** (-np.where(ok, r, 1.0)), 1 - 1e-16)
+    return np.where(ok, -np.expm1(np.asarray(n_bins) * np.log1p(-per_bin)), 1.0)
+
+
 def _family_pvalue(ratio: float, n_bins: int) -> float:
     """Probability that the largest of ``n_bins`` noise bins exceeds ``ratio`` x median."""
-    if not np.isfinite(ratio) or ratio <= 0:
-        return 1.0
-    per_bin = 2.0 ** (-ratio)
-    return float(-math.expm1(n_bins * math.log1p(-min(per_bin, 1 - 1e-16))))
+    return float(_family_pvalues(np.asarray(ratio), np.asarray(n_bins)))
 
 
 def _window_threshold(p: float, n_bins: int) -> float:
@@ -447,8 +453,7 @@ def _looseness_combs(
         t_line = P[k] / np.maximum(ring, 1e-300)
         p_line = np.minimum(1.0, w * (1.0 + t_line / n_eff) ** (-n_eff))
         r_floor = R[k]
-        per_bin = np.minimum(2.0 ** (-np.maximum(r_floor, 0.0)), 1 - 1e-16)
-        p_floor = -np.expm1(w * np.log1p(-per_bin))  # _family_pvalue, vectorised
+        p_floor = _family_pvalues(r_floor, w)
         p_all = np.maximum(p_floor, p_line)
         for q, js, _ in plan:
             s = qq == q
