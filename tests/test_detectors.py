@@ -644,3 +644,64 @@ def test_halves_exit_lobe_takes_the_half_whose_exit_is_the_first_lobe():
     unresolved = ((-3.30e-3, -3.478e-3), (-3.795e-3, -3.487e-3))
     assert halves_exit_lobe(3.48e-3, unresolved, band)[1] == ""
     assert halves_exit_lobe(1.694e-3, ((math.nan, -1.6e-3), (0.0, -1.8e-3)), band)[1] == ""
+
+
+def test_exit_lobe_conflict_needs_a_band_a_lobe_away_beyond_its_uncertainty():
+    from bearingdx.detectors.robust import exit_lobe_conflict
+
+    beat, tau_c, unc = 0.7e-3, 0.0, 0.044e-3
+    agree = [(-0.05e-3, 0.13e-3), (0.01e-3, 0.066e-3)]
+    assert exit_lobe_conflict(tau_c, unc, agree, beat) == ""
+    # a band 0.5 ms (0.7 beat, ~4 sigma) earlier times another lobe: not measured
+    why = exit_lobe_conflict(tau_c, unc, agree + [(-0.5e-3, 0.13e-3)], beat)
+    assert "ambiguous" in why and "0.7 beats" in why
+    # later counts alike (a bottoming impact before the exit can be the earlier lobe)
+    assert exit_lobe_conflict(tau_c, unc, [(0.5e-3, 0.1e-3)], beat)
+    # beyond 3 sigma but within half a beat: a bias of the same lobe, not another lobe
+    assert exit_lobe_conflict(tau_c, unc, [(-0.3e-3, 0.05e-3)], beat) == ""
+    # a lobe away but within 3 sigma of a poorly resolved band: no evidence
+    assert exit_lobe_conflict(tau_c, unc, [(-0.6e-3, 0.65e-3)], beat) == ""
+    # without beats the lobes are no ambiguity (the cross-band rule re-times the exit)
+    assert exit_lobe_conflict(tau_c, unc, [(-0.5e-3, 0.05e-3)], 0.0) == ""
+
+
+def test_halves_consensus_a_beat_away_from_the_full_average_is_refused():
+    # the consensus of two halves outweighs the full average only when the two are not a
+    # lobe of the exit's ringing apart: both halves can time the later lobe
+    from bearingdx.detectors.robust import _halves_decision
+
+    rng = np.random.default_rng(5)
+    per_pass = rng.normal(2.0e-3, 0.27e-3, 66)
+    band = (1000.0, 6000.0)
+    halves = ((2.04e-3, 0.0), (1.89e-3, 0.0))  # (exit, entry) onsets: 2.04 and 1.89 ms
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, "", 0.0)
+    assert consensus and dt == pytest.approx(1.965e-3) and why == ""
+    # 0.485 ms is 0.76 of a 0.64 ms beat: a lobe ambiguity
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, "", 0.64e-3)
+    assert math.isnan(dt) and not consensus and "beats of the exit's ringing" in why
+    # a beat long enough that 0.485 ms is within half of it: the consensus stands
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, "", 1.2e-3)
+    assert consensus and why == ""
+
+
+def test_model_record_whose_bands_time_different_exit_lobes_is_not_sized():
+    # a model record (1.86 mm, 631 rpm, 51.2 kHz, 8.4 dB, 1.25 mm deep, speed drifting by
+    # -0.5 %): its exit response beats every ~0.7 ms; the widest timing bands put the exit
+    # onset on the lobe 0.5 ms after re-contact, 512-8192 Hz on the re-contact itself. Before
+    # the conflict was a refusal the interval read 3.33 ms against the true 2.55 ms (+30 %)
+    import warnings
+
+    from bearingdx.defects import OuterRaceSpall
+    from bearingdx.simulate import OperatingPoint, simulate
+
+    rpm, fs, depth = 631.0, 51200.0, 1.25e-3
+    op = OperatingPoint(rpm, 500.0, slip=0.02, rpm_profile=((0.0, 1.0), (rpm, rpm * 0.995)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = simulate(BEARING, op, OuterRaceSpall(1.86e-3, depth), fs=fs, duration=1.0,
+                       seed=9, snr_db=8.4)
+    ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
+    hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
+    assert "the exit onset is ambiguous" in hits.extra["exit_rejected_reason"]
+    assert math.isnan(hits.dt_best)
+    assert not size_detections(hits, bearing=BEARING, fs=fs, rpm=rpm).resolvable

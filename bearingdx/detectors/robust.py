@@ -622,6 +622,35 @@ HALVES_TOLERANCE = 0.1
 HALVES_REFUSE = 0.5
 
 
+def exit_lobe_conflict(tau_c: float, unc: float, onsets: list[tuple[float, float]],
+                       beat: float) -> str:
+    """Why the exit onset ``tau_c`` (s, uncertainty ``unc``) of the best resolved timing band
+    cannot be trusted when the exit response beats (period ``beat``, s): another candidate
+    band's onset (``onsets``: (onset, uncertainty), s) lies more than ``HALVES_Z`` combined
+    standard errors *and* more than half a beat from it ('' when none does, or without
+    beats).
+
+    An impact starts its response in every band at once, so the bands' onsets agree within
+    their uncertainties. With beats the response is a train of lobes one beat apart and each
+    band picks the lobe that jumps most (:func:`exit_onset`); bands that disagree by a lobe
+    time different events - the impact and a beat of its ringing, or a bottoming impact and
+    the exit - and nothing in the average tells which lobe is the exit (the earlier was right
+    in some model records, the later in others: docs/diagnosis.md, "Exit lobes the bands
+    disagree on"). The interval is then not measured."""
+    if not beat or not math.isfinite(tau_c):
+        return ""
+    far = [(o, u) for o, u in onsets
+           if abs(o - tau_c) > max(HALVES_Z * math.hypot(u, unc), 0.5 * beat)]
+    if not far:
+        return ""
+    o, u = min(far, key=lambda v: v[1])
+    d = abs(o - tau_c)
+    return (f"the exit onset is ambiguous: the best resolved timing band puts it "
+            f"{(o - tau_c) * 1e3:+.3g} ms from where another band does ({d / beat:.1f} beats "
+            f"of the exit's ringing, {d / math.hypot(u, unc):.0f} standard errors): the "
+            "bands time different lobes, so the interval is not measured")
+
+
 def _insignificant(diff: float, se: float, ref: float) -> bool:
     """A difference (s) within ``HALVES_Z`` of its standard error ``se`` or within
     ``HALVES_TOLERANCE`` of the interval ``ref`` (s): not acted on."""
@@ -1352,19 +1381,21 @@ def _own_stderr(per_pass: np.ndarray) -> float:
 
 
 def _halves_decision(dt: float, halves: tuple[tuple[float, float], tuple[float, float]],
-                     per_pass: np.ndarray, band_e: tuple[float, float], sparse: str
-                     ) -> tuple[float, float | None, str, bool, str]:
+                     per_pass: np.ndarray, band_e: tuple[float, float], refused: str,
+                     beat: float) -> tuple[float, float | None, str, bool, str]:
     """The interval after the split-half checks on the halves' (exit, entry) onsets
-    ``halves`` (:func:`split_half_events`): refused (:func:`halves_gate`, or the ``sparse``
-    reason), given the halves' ambiguity as standard error (and the earlier-exit half's
-    interval when the full average followed a later exit lobe, :func:`halves_exit_lobe`),
-    or replaced by the halves' consensus (:func:`halves_consensus`). ``per_pass`` are the
-    finite per-pass intervals (s). Returns (interval (s, NaN when refused), its standard
-    error (s) or None, the refusal reason, whether the consensus was used, the warnings to
-    show, '; '-joined, or '')."""
+    ``halves`` (:func:`split_half_events`): refused (:func:`halves_gate`, or for the reason
+    ``refused`` found before the halves: too few passes, :func:`exit_lobe_conflict`), given
+    the halves' ambiguity as standard error (and the earlier-exit half's interval when the
+    full average followed a later exit lobe, :func:`halves_exit_lobe`), or replaced by the
+    halves' consensus (:func:`halves_consensus`) - refused instead when that moves the
+    interval by more than half a ``beat`` (s, 0 without beats) of the exit's ringing: a lobe
+    ambiguity. ``per_pass`` are the finite per-pass intervals (s). Returns (interval (s, NaN
+    when refused), its standard error (s) or None, the refusal reason, whether the consensus
+    was used, the warnings to show, '; '-joined, or '')."""
     half_dt = _half_intervals(halves)
     exit_rejected, amb = halves_gate(dt, half_dt, per_pass)
-    exit_rejected = sparse or exit_rejected
+    exit_rejected = refused or exit_rejected
     if exit_rejected:
         return math.nan, None, exit_rejected, False, exit_rejected
     if amb > 0:
@@ -1379,6 +1410,14 @@ def _halves_decision(dt: float, halves: tuple[tuple[float, float], tuple[float, 
     m_h, why = halves_consensus(dt, half_dt, per_pass, band_e)
     if not why:
         return dt, None, "", False, ""
+    if beat and abs(m_h - dt) > 0.5 * beat:
+        # a lobe apart (exit_lobe_conflict): two halves agreeing do not tell which lobe is
+        # the exit, they can share the later one
+        why = (f"the full average gives an entry-exit interval of {dt * 1e3:.4g} ms and the "
+               f"odd and the even passes agree on {half_dt[0] * 1e3:.4g} and "
+               f"{half_dt[1] * 1e3:.4g} ms, {abs(m_h - dt) / beat:.1f} beats of the exit's "
+               "ringing apart: they time different lobes, so the interval is not measured")
+        return math.nan, None, why, False, why
     # the per-pass intervals stay as picked (guided by the full average);
     # the halves' disagreement is the interval's standard error
     return m_h, max(_own_stderr(per_pass), 0.5 * abs(half_dt[0] - half_dt[1])), "", True, why
@@ -1474,6 +1513,8 @@ class RobustDetector(DetectorBase):
                                                        smooth)
         warnings += notes
         tau_c = timing.tau_c if timing is not None else 0.0
+        conflict = "" if timing is None or overridden else exit_lobe_conflict(
+            tau_c, timing.unc, onsets, smooth)
         # 5. entry; the exit's first lobe when it starts clearly after the entry
         earlier = _earlier_exit_lobe(timing, overridden, onsets, keep, grid, T, fs, thr, how,
                                      smooth)
@@ -1519,7 +1560,8 @@ class RobustDetector(DetectorBase):
                 half_dt = _half_intervals(half_ev)
             d = t_exit - t_entry
             dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
-                dt_avg, half_ev, d[np.isfinite(d)], band_e, sparse)
+                dt_avg, half_ev, d[np.isfinite(d)], band_e, sparse or conflict,
+                smooth)
             if note:
                 warnings.append(note)
             if exit_rejected:
