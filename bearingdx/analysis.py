@@ -30,6 +30,7 @@ from .kinematics import FaultFrequencies, check_rpm, fault_frequencies
 from .progress import ProgressCallback, check_cancel, report
 from .signal import Signal
 from .sizing import (
+    KINEMATIC_TOLERANCE,
     SpallSize,
     default_candidates,
     robust_calibration_curve,
@@ -157,12 +158,14 @@ def _simulator(bearing: Bearing, rpm: float, load_n: float, fs: float, duration:
 
     op = OperatingPoint(rpm, load_n, slip=slip)
 
-    def run(length: float, depth: float | None, seed: int) -> tuple[np.ndarray, float]:
+    def run(length: float, depth: float | None, seed: int) -> tuple[np.ndarray, float, float]:
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore")
             sim = simulate(bearing, op, OuterRaceSpall(length, depth or DEFAULT_SIM_DEPTH),
                            model=model, fs=fs, duration=duration, seed=seed, snr_db=snr_db)
-        return sim.signal.channel(0), sim.signal.fs
+        iv = sim.events.impulse_intervals
+        return (sim.signal.channel(0), sim.signal.fs,
+                float(np.median(iv)) if iv.size else math.nan)
 
     return run
 
@@ -412,9 +415,17 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
                    calibration_replicates=info["replicates"],
                    calibration_coarse_replicates=info["coarse_replicates"],
                    calibration_rejected_mm=info["rejected_mm"],
+                   calibration_off_kinematics_mm=info["off_kinematics_mm"],
                    calibration_points=[[a, b if math.isfinite(b) else None] for a, b in
                                        zip(info["points_mm"], info["points_dt_s"],
                                            strict=True)])
+    if info["off_kinematics_mm"]:
+        warnings.append("model calibration: " + str(len(info["off_kinematics_mm"]))
+                        + " simulated run(s) at "
+                        + ", ".join(f"{v:.2f}" for v in sorted(set(info["off_kinematics_mm"])))
+                        + f" mm left out: the detector read them more than "
+                        f"{KINEMATIC_TOLERANCE:.0%} from their own kinematic interval (a "
+                        "failed detection on that simulated record)")
     if info["rejected_mm"]:
         warnings.append("model calibration: simulated sizes "
                         + ", ".join(f"{v:.2f}" for v in info["rejected_mm"])
@@ -441,7 +452,7 @@ def _compare(x, fs, brg, rpm, load_n, length, depth, model, diag, ff):
 
     duration = min(x.size / fs, 2.0)
     run = _simulator(brg, rpm, load_n, fs, duration, model, None, 0.0)
-    ref, rfs = run(length, depth, 7)
+    ref, rfs, _ = run(length, depth, 7)
     band = tuple(diag.band_hz)
     f_m, a_m = diag.ses
     # the measured SES as the diagnosis computed it; the reference through the same band

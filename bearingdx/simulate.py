@@ -213,6 +213,16 @@ class Events:
     def intervals(self) -> np.ndarray:
         return self.t_exit - self.t_entry
 
+    @property
+    def impulse_intervals(self) -> np.ndarray:
+        """Entry to the model's exit impulse per pass (s): to re-contact where the ball loses
+        contact, else to the physical exit (the path's kink) - the interval a detector
+        should read on this model's signal."""
+        if self.t_recontact is None:
+            return self.intervals
+        iv = self.t_recontact - self.t_entry
+        return np.where(np.isfinite(iv), iv, self.intervals)
+
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"t_entry_s": self.t_entry.tolist(),
                              "t_exit_s": self.t_exit.tolist(), "ball": self.ball.tolist(),

@@ -403,22 +403,44 @@ def size_detections(detections: Any, **kwargs: Any) -> SpallSize:
 
 # --- model-calibrated sizing -------------------------------------------------------------
 
-#: ``simulator(length_m, depth_m, seed) -> (samples, fs)`` for one candidate size.
-Simulator = Callable[[float, float | None, int], tuple[np.ndarray, float]]
+#: ``simulator(length_m, depth_m, seed) -> (samples, fs)`` for one candidate size, or
+#: ``(samples, fs, kinematic_dt_s)`` with the simulated record's own entry-to-exit-impulse
+#: interval (:attr:`bearingdx.simulate.Events.impulse_intervals`, median), which lets the
+#: calibration tell a failed detection on that record from a detector bias.
+Simulator = Callable[[float, float | None, int],
+                     tuple[np.ndarray, float] | tuple[np.ndarray, float, float]]
+
+#: A detection on a simulated calibration record further than this fraction from that
+#: record's own kinematic interval is a failed detection (it locked on another event), not
+#: a bias the calibration should carry over: three times the 10 % accuracy aimed at. On the
+#: model campaign's records the detector's sized intervals are off their kinematic truth by
+#: 12.9 % at the 95th and 21.8 % at the 99th percentile (164 records, seeds 0-15 and clean
+#: 0-1, docs/diagnosis.md); the failures this catches read 60-110 % long.
+KINEMATIC_TOLERANCE = 0.3
 
 
 @dataclass(frozen=True)
 class CalibrationCurve:
-    """dt(L) measured by a detector on simulated records."""
+    """dt(L) measured by a detector on simulated records; ``kinematic_dt`` (s, NaN where the
+    simulator did not give it) each record's own kinematic interval and ``off_kinematics``
+    where the detection was dropped for lying more than :data:`KINEMATIC_TOLERANCE` from it
+    (its ``dt`` is then NaN)."""
 
     lengths: np.ndarray
     dt: np.ndarray
     detector: str
+    kinematic_dt: np.ndarray | None = None
+    off_kinematics: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"lengths_mm": (self.lengths * 1e3).tolist(),
-                "dt_s": [None if not math.isfinite(v) else float(v) for v in self.dt],
-                "detector": self.detector}
+        out: dict[str, Any] = {
+            "lengths_mm": (self.lengths * 1e3).tolist(),
+            "dt_s": [None if not math.isfinite(v) else float(v) for v in self.dt],
+            "detector": self.detector}
+        if self.kinematic_dt is not None:
+            out["kinematic_dt_s"] = [None if not math.isfinite(v) else float(v)
+                                     for v in self.kinematic_dt]
+        return out
 
     def solutions(self, dt: float) -> list[tuple[float, float]]:
         """Every (length, dL/d(dt)) where the piecewise-linear dt(L) crosses ``dt`` on a
@@ -555,25 +577,33 @@ def calibration_curve(detect: Callable[[np.ndarray, float], float], simulator: S
                       seed: int = 0, progress: ProgressCallback | None = None,
                       cancel: threading.Event | None = None) -> CalibrationCurve:
     """Run ``simulator`` at each candidate length and ``detect(samples, fs) -> dt`` on it
-    (NaN where the detector raises a :class:`~bearingdx.errors.ParameterError`). The
-    replicated, failure-resistant curve with refinement next to the solution is
+    (NaN where the detector raises a :class:`~bearingdx.errors.ParameterError`, and where
+    the simulator gives the record's kinematic interval and the detection lies more than
+    :data:`KINEMATIC_TOLERANCE` from it: a failed detection). The replicated,
+    failure-resistant curve with refinement next to the solution is
     :func:`robust_calibration_curve`."""
     lengths = [float(v) for v in sorted(lengths)]
     total = len(lengths)
-    done: list[tuple[float, float]] = []
+    done: list[tuple[float, float, float, bool]] = []
     for L in lengths:
         check_cancel(cancel)
         report(progress, len(done) / total, f"calibration: simulating {L * 1e3:.2f} mm")
+        truth = math.nan
         try:
-            x, fs = simulator(L, depth, seed + len(done))
+            x, fs, *kin = simulator(L, depth, seed + len(done))
+            truth = float(kin[0]) if kin else math.nan
             v = float(detect(x, fs))
         except ParameterError:
             v = math.nan
-        done.append((L, v))
+        off = (math.isfinite(v) and math.isfinite(truth)
+               and abs(v - truth) > KINEMATIC_TOLERANCE * truth)
+        done.append((L, math.nan if off else v, truth, off))
     report(progress, 1.0, "calibration done")
     done.sort()
-    return CalibrationCurve(np.array([a for a, _ in done]), np.array([b for _, b in done]),
-                            detector)
+    cols = list(zip(*done, strict=True)) if done else [(), (), (), ()]
+    return CalibrationCurve(np.array(cols[0], dtype=float), np.array(cols[1], dtype=float),
+                            detector, np.array(cols[2], dtype=float),
+                            np.array(cols[3], dtype=bool))
 
 
 def monotone_subset(lengths: np.ndarray, dt: np.ndarray) -> np.ndarray:
@@ -611,19 +641,29 @@ def monotone_subset(lengths: np.ndarray, dt: np.ndarray) -> np.ndarray:
 
 def _replicated_points(measure, simulator, lengths, depth, replicates: int, seed: int,
                        detector: str, progress, cancel
-                       ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+                       ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray,
+                                  list[float]]:
     """Each length simulated ``replicates`` times (independent seeds); the median of the
-    finite dt per length (NaN when every run failed), and each length's finite runs."""
+    finite dt per length (NaN when every run failed), each length's finite runs, the median
+    kinematic interval per length (NaN when the simulator does not give it) and the length of
+    every run dropped off its kinematics (:func:`calibration_curve`)."""
     reps = max(1, int(replicates))
     Ls = [float(v) for v in lengths]
     curve = calibration_curve(measure, simulator, [v for v in Ls for _ in range(reps)], depth,
                               detector=detector, seed=seed, progress=progress, cancel=cancel)
-    out, runs = [], []
+    kin = curve.kinematic_dt if curve.kinematic_dt is not None else np.full(curve.dt.size,
+                                                                             math.nan)
+    out, runs, truth = [], [], []
     for L in Ls:
-        v = curve.dt[(curve.lengths == L) & np.isfinite(curve.dt)]
+        at = curve.lengths == L
+        v = curve.dt[at & np.isfinite(curve.dt)]
         out.append(float(np.median(v)) if v.size else math.nan)
         runs.append(v)
-    return np.array(Ls), np.array(out), runs
+        k = kin[at & np.isfinite(kin)]
+        truth.append(float(np.median(k)) if k.size else math.nan)
+    off = ([] if curve.off_kinematics is None else
+           [float(v) for v in curve.lengths[curve.off_kinematics]])
+    return np.array(Ls), np.array(out), runs, np.array(truth), off
 
 
 def replicate_scatter(runs: list[np.ndarray]) -> tuple[float, int]:
@@ -649,6 +689,9 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     1. Every coarse candidate length (m) is simulated ``coarse_replicates`` times with
        independent seeds (noise, slip jitter) and measured
        (:func:`bearingdx.sizing.calibration_curve`); its dt is the median of the runs.
+       A run whose detection lies more than :data:`KINEMATIC_TOLERANCE` from its own
+       kinematic interval (when the simulator gives it) counts as failed
+       (``info["off_kinematics_mm"]`` lists their lengths).
     2. Points that break the physical rise of dt with L are rejected
        (:func:`monotone_subset`): failed detections on those simulated records.
     3. ``n_refine`` lengths inside the bracket of the kept points that holds ``dt_measured``
@@ -669,9 +712,11 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
         return (None if progress is None else
                 (lambda f, m: report(progress, lo + (hi - lo) * f, m)))
 
-    Lc, dc, _ = _replicated_points(measure, simulator, sorted(float(v) for v in lengths), depth,
-                                coarse_replicates, seed, detector, sub(0.0, 0.5), cancel)
-    L_all, d_all = list(Lc), list(dc)
+    Lc, dc, _, kc, off = _replicated_points(measure, simulator,
+                                            sorted(float(v) for v in lengths), depth,
+                                            coarse_replicates, seed, detector, sub(0.0, 0.5),
+                                            cancel)
+    L_all, d_all, k_all = list(Lc), list(dc), list(kc)
     info: dict[str, Any] = {"coarse_mm": (Lc * 1e3).tolist(),
                             "coarse_dt_s": [float(v) for v in dc],
                             "refined_mm": [], "replicates": int(max(1, replicates)),
@@ -706,11 +751,13 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
         if lo is None or hi is None:
             break
         new = np.linspace(lo, hi, n_refine + 2)[1:-1]
-        Lr, dr, runs = _replicated_points(measure, simulator, new, depth, replicates,
-                                          seed + 7919 * (rnd + 1), detector,
-                                          sub(0.5 + 0.25 * rnd, 0.75 + 0.25 * rnd), cancel)
+        Lr, dr, runs, kr, off_r = _replicated_points(
+            measure, simulator, new, depth, replicates, seed + 7919 * (rnd + 1), detector,
+            sub(0.5 + 0.25 * rnd, 0.75 + 0.25 * rnd), cancel)
         L_all += list(Lr)
         d_all += list(dr)
+        k_all += list(kr)
+        off += off_r
         info["refined_mm"] += (Lr * 1e3).tolist()
         s_r, dof_r = replicate_scatter(runs)
         if dof_r:  # pooled over both rounds
@@ -722,6 +769,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     keep = monotone_subset(La, da)
     dropped = sorted(set(range(La.size)) - set(keep.tolist()))
     info["rejected_mm"] = [float(La[i]) * 1e3 for i in dropped]
+    info["off_kinematics_mm"] = [v * 1e3 for v in off]
     info["points_mm"] = (La * 1e3).tolist()
     info["points_dt_s"] = [float(v) for v in da]
     report(progress, 1.0, "calibration done")
@@ -730,7 +778,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     dk = np.full(La.size, math.nan)
     dk[keep] = da[keep]
     order = np.argsort(La, kind="stable")
-    return CalibrationCurve(La[order], dk[order], detector), info
+    return CalibrationCurve(La[order], dk[order], detector, np.array(k_all)[order]), info
 
 
 #: Largest relative 1-sigma uncertainty of a model-calibrated size still reported as a

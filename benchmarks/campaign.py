@@ -59,12 +59,8 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
     ctx = DetectionContext.create(b, rpm, spall_depth=depth)
     det = get_detector("robust")
     ev = sim.events
-    # kinematic ground truth of the interval the detector should read: entry at the leading
-    # edge to the exit impulse (re-contact when the ball loses contact, else the kink)
-    t_exit_true = ev.t_recontact if ev.t_recontact is not None else ev.t_exit
-    iv = t_exit_true - ev.t_entry
-    iv = np.where(np.isfinite(iv), iv, ev.t_exit - ev.t_entry)
-    out = dict(case, true_regime=ev.regime, true_dt_s=float(np.median(iv)))
+    # kinematic ground truth of the interval the detector should read
+    out = dict(case, true_regime=ev.regime, true_dt_s=float(np.median(ev.impulse_intervals)))
     t0 = time.perf_counter()
     try:
         hits = det.detect(x, fs, ctx)
@@ -100,7 +96,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
                 warnings.simplefilter("ignore")
                 s = simulate(b, op_c, OuterRaceSpall(length, d), fs=fs,
                              duration=min(duration, 1.0), seed=seed, snr_db=snr)
-            return s.signal.channel(0), fs
+            return s.signal.channel(0), fs, float(np.median(s.events.impulse_intervals))
 
         # the calibration analyze() uses: failed simulated detections rejected, replicated
         # refinement next to the solution
@@ -114,6 +110,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
                               dt_scatter=scatter if math.isfinite(scatter) else None,
                               n_replicates=info["replicates"])
         out.update(cal_rejected_mm=info["rejected_mm"], cal_refined_mm=info["refined_mm"],
+                   cal_off_kinematics_mm=info["off_kinematics_mm"],
                    cal_points=list(zip(info["points_mm"], info["points_dt_s"], strict=True)),
                    cal_curve=curve.to_dict())
         out.update(cal_mm=cal.length * 1e3 if cal.length else None, cal_method=cal.method,

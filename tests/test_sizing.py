@@ -575,3 +575,40 @@ def test_competing_calibration_points_are_decided_by_the_robust_line():
     short = CalibrationCurve(Lg[sel], d[sel], "x")
     cal2 = size_calibrated(_geo_for(L_true), short, _FS_C, bearing=B)
     assert "calibration_ambiguity" in cal2.components
+
+
+def test_calibration_drops_simulated_runs_off_their_own_kinematics():
+    # the detector reads every simulated record shorter than 1.1 mm at a floor near the
+    # measured interval (it locked on a later lobe: 60-110 % long against their own
+    # kinematic interval), correct elsewhere (bridged kinematics, exact). Without the records'
+    # kinematic intervals the floor brackets the measured dt and the inversion lands on it;
+    # with them those runs are failed detections and the size is the true one
+    from bearingdx.sizing import KINEMATIC_TOLERANCE, robust_calibration_curve
+
+    true_L = 1.4e-3
+    dt = _bridged_dt(true_L)
+
+    def measure(x, fs):
+        L = x[0]
+        return _bridged_dt(L) if L >= 1.1e-3 else 0.97 * dt + 0.2 * (L - 0.9e-3) / R0 / _omega(
+            _RPM_C)
+
+    lengths = np.geomspace(0.3e-3, 6e-3, 6)
+    runs = {}
+    for with_truth in (False, True):
+        def simulator(length, depth, seed, with_truth=with_truth):
+            x = np.array([length])
+            return (x, _FS_C, _bridged_dt(length)) if with_truth else (x, _FS_C)
+
+        curve, info = robust_calibration_curve(measure, simulator, lengths, None, dt, seed=3,
+                                               replicates=1)
+        runs[with_truth] = (size_calibrated(_geo_for(true_L), curve, _FS_C, bearing=B), info)
+    blind, info_b = runs[False]
+    assert info_b["off_kinematics_mm"] == []
+    assert not (blind.resolvable and blind.length == pytest.approx(true_L, rel=0.05))
+    cal, info = runs[True]
+    off = np.array(info["off_kinematics_mm"]) * 1e-3
+    assert off.size and np.all(off < 1.1e-3)
+    assert all(abs(measure(np.array([v]), _FS_C) / _bridged_dt(v) - 1) > KINEMATIC_TOLERANCE
+               for v in off)
+    assert cal.method == "model-calibrated" and cal.length == pytest.approx(true_L, rel=0.01)
