@@ -413,9 +413,10 @@ Simulator = Callable[[float, float | None, int],
 #: A detection on a simulated calibration record further than this fraction from that
 #: record's own kinematic interval is a failed detection (it locked on another event), not
 #: a bias the calibration should carry over: three times the 10 % accuracy aimed at. On the
-#: model campaign's records the detector's sized intervals are off their kinematic truth by
-#: 12.9 % at the 95th and 21.8 % at the 99th percentile (164 records, seeds 0-15 and clean
-#: 0-1, docs/diagnosis.md); the failures this catches read 60-110 % long.
+#: 1966 simulated calibration runs of the model campaign (seeds 0-15, clean 0-1) the
+#: detections are off their kinematic intervals by 3.0 / 10.4 / 15.6 / 60.9 % (median /
+#: 90th / 95th / 99th percentile); 2.9 % of the runs lie beyond 30 %, where the tail is
+#: failures (docs/diagnosis.md, "Fourth round").
 KINEMATIC_TOLERANCE = 0.3
 
 
