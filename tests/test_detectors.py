@@ -705,3 +705,32 @@ def test_model_record_whose_bands_time_different_exit_lobes_is_not_sized():
     assert "the exit onset is ambiguous" in hits.extra["exit_rejected_reason"]
     assert math.isnan(hits.dt_best)
     assert not size_detections(hits, bearing=BEARING, fs=fs, rpm=rpm).resolvable
+
+
+def test_few_per_pass_intervals_leave_the_interval_unmeasured():
+    from bearingdx.detectors.robust import SPARSE_PASSES, _few_intervals_reason
+
+    assert _few_intervals_reason(SPARSE_PASSES, 86) == ""
+    assert "only 6 of ~86 expected passes" in _few_intervals_reason(6, 86)
+    # a short record: half its passes suffice
+    assert _few_intervals_reason(5, 10) == ""
+
+
+def test_model_record_with_a_handful_of_per_pass_intervals_is_not_sized():
+    # a model record at 1.7 dB (2.04 mm, 1461 rpm, 51.2 kHz, 0.1 mm deep): 10 of ~87 passes
+    # give an exit pick, 6 of them an entry too; the halves read 1.94 and 1.42 ms. Before the
+    # per-pass interval count was checked the interval read 1.83 ms against the true 1.23 ms
+    import warnings
+
+    from bearingdx.defects import OuterRaceSpall
+    from bearingdx.simulate import OperatingPoint, simulate
+
+    rpm, fs, depth = 1461.0, 51200.0, 0.1e-3
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = simulate(BEARING, OperatingPoint(rpm, 500.0, slip=0.019),
+                       OuterRaceSpall(2.04e-3, depth), fs=fs, duration=1.0, seed=0, snr_db=1.7)
+    ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
+    hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
+    assert "per-pass intervals" in hits.extra["exit_rejected_reason"]
+    assert math.isnan(hits.dt_best)

@@ -1004,6 +1004,20 @@ def _exit_peaks(env_x: np.ndarray, fs: float, period: float, expected: float,
     return peaks, notes
 
 
+def _few_intervals_reason(n_intervals: int, expected: float) -> str:
+    """Why ``n_intervals`` per-pass entry-exit intervals in a record expected to hold
+    ``expected`` passes are too few to check the interval with ('' when they are enough,
+    :data:`SPARSE_PASSES`, as for the exit impulses)."""
+    if n_intervals >= min(0.5 * expected, SPARSE_PASSES):
+        return ""
+    # the halves gate's standard error and the interval's own come from the per-pass
+    # scatter: from a handful of passes it is unknown
+    return (f"only {n_intervals} of ~{expected:.0f} expected passes show both an entry and "
+            f"an exit: fewer than {SPARSE_PASSES} per-pass intervals leave their scatter, "
+            "and so the check of the odd against the even passes, unknown, so the interval "
+            "is not measured (a longer record, or a band where the impacts stand out)")
+
+
 def _sparse_reason(n_peaks: int, expected: float) -> str:
     """Why ``n_peaks`` exit impulses in a record expected to hold ``expected`` passes are too
     few to measure the interval from ('' when they are enough, :data:`SPARSE_PASSES`)."""
@@ -1385,7 +1399,8 @@ def _halves_decision(dt: float, halves: tuple[tuple[float, float], tuple[float, 
                      beat: float) -> tuple[float, float | None, str, bool, str]:
     """The interval after the split-half checks on the halves' (exit, entry) onsets
     ``halves`` (:func:`split_half_events`): refused (:func:`halves_gate`, or for the reason
-    ``refused`` found before the halves: too few passes, :func:`exit_lobe_conflict`), given
+    ``refused`` found before the halves: too few passes or per-pass intervals,
+    :func:`exit_lobe_conflict`), given
     the halves' ambiguity as standard error (and the earlier-exit half's interval when the
     full average followed a later exit lobe, :func:`halves_exit_lobe`), or replaced by the
     halves' consensus (:func:`halves_consensus`) - refused instead when that moves the
@@ -1559,8 +1574,9 @@ class RobustDetector(DetectorBase):
                                             moved_first)
                 half_dt = _half_intervals(half_ev)
             d = t_exit - t_entry
+            few = _few_intervals_reason(int(np.isfinite(d).sum()), expected)
             dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
-                dt_avg, half_ev, d[np.isfinite(d)], band_e, sparse or conflict,
+                dt_avg, half_ev, d[np.isfinite(d)], band_e, sparse or conflict or few,
                 smooth)
             if note:
                 warnings.append(note)
@@ -1578,7 +1594,7 @@ class RobustDetector(DetectorBase):
         period = measured_period(t_exit, T)
         params = dict(p)
         params.update(exit_band=band_x, entry_band=band_e,
-                      exit_timing_band=timing.band if timing is not None else band_t,
+                      exit_timing_band=timing.band if timing is not None else band_x,
                       smooth=smooth)
         return Detections(
             self.name, t_entry, t_exit, conf, dt_estimate=dt_avg, dt_stderr=dt_se,
