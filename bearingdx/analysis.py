@@ -163,9 +163,7 @@ def _simulator(bearing: Bearing, rpm: float, load_n: float, fs: float, duration:
             _warnings.simplefilter("ignore")
             sim = simulate(bearing, op, OuterRaceSpall(length, depth or DEFAULT_SIM_DEPTH),
                            model=model, fs=fs, duration=duration, seed=seed, snr_db=snr_db)
-        iv = sim.events.impulse_intervals
-        return (sim.signal.channel(0), sim.signal.fs,
-                float(np.median(iv)) if iv.size else math.nan)
+        return sim.signal.channel(0), sim.signal.fs, sim.events.impulse_interval
 
     return run
 

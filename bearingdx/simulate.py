@@ -223,6 +223,12 @@ class Events:
         iv = self.t_recontact - self.t_entry
         return np.where(np.isfinite(iv), iv, self.intervals)
 
+    @property
+    def impulse_interval(self) -> float:
+        """Median of :attr:`impulse_intervals` (s); NaN without passes."""
+        iv = self.impulse_intervals
+        return float(np.median(iv)) if iv.size else float("nan")
+
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"t_entry_s": self.t_entry.tolist(),
                              "t_exit_s": self.t_exit.tolist(), "ball": self.ball.tolist(),

@@ -60,7 +60,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
     det = get_detector("robust")
     ev = sim.events
     # kinematic ground truth of the interval the detector should read
-    out = dict(case, true_regime=ev.regime, true_dt_s=float(np.median(ev.impulse_intervals)))
+    out = dict(case, true_regime=ev.regime, true_dt_s=ev.impulse_interval)
     t0 = time.perf_counter()
     try:
         hits = det.detect(x, fs, ctx)
@@ -96,7 +96,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
                 warnings.simplefilter("ignore")
                 s = simulate(b, op_c, OuterRaceSpall(length, d), fs=fs,
                              duration=min(duration, 1.0), seed=seed, snr_db=snr)
-            return s.signal.channel(0), fs, float(np.median(s.events.impulse_intervals))
+            return s.signal.channel(0), fs, s.events.impulse_interval
 
         # the calibration analyze() uses: failed simulated detections rejected, replicated
         # refinement next to the solution

@@ -326,3 +326,17 @@ def test_speed_drift_modulates_the_pass_period():
     expect = 1 / (fault_frequencies(B, 1).bpfo * prof(0.5 * (t[1:] + t[:-1])))
     np.testing.assert_allclose(period, expect, rtol=0.005)
     assert period.max() / period.min() > 1.08          # +-5 % speed: ~10 % period swing
+
+
+def test_impulse_intervals_end_at_recontact_where_contact_is_lost():
+    from bearingdx.simulate import Events
+
+    ev = Events(np.array([0.0, 0.01, 0.02]), np.array([1e-3, 0.011, 0.021]),
+                np.array([0, 1, 2]), "contact-loss", np.array([0.3e-3, np.nan, 0.0203]),
+                np.array([1.4e-3, np.nan, 0.0214]))
+    # re-contact where the path lost contact, else the exit kink
+    assert ev.impulse_intervals == pytest.approx([1.4e-3, 1e-3, 1.4e-3])
+    assert ev.impulse_interval == pytest.approx(1.4e-3)
+    kept = Events(np.array([0.0]), np.array([1e-3]), np.array([0]))
+    assert kept.impulse_intervals == pytest.approx([1e-3])
+    assert np.isnan(Events(np.array([]), np.array([]), np.array([])).impulse_interval)

@@ -1290,15 +1290,15 @@ def _cross_band_onset(pw_t: np.ndarray, timing: _ExitTiming,
 
 
 def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
-                     timing: _ExitTiming | None, tau_c: float, tau_a: float, rise: float,
-                     period: float
+                     timing: _ExitTiming | None, tau_c: float, tau_a: float, rise: float
                      ) -> tuple[float, float, tuple[float, float], bool, str] | None:
     """Whether the exit onset moves to an earlier lobe: the first of the ``candidates``
     (:func:`_earlier_exit_lobe`: onset s, relative to the alignment before the shifts, and
     its cross-band search window in periods or None) that starts more than the entry's rise
     time ``rise`` (s) after the entry ``tau_a`` (s, relative to the exit ``tau_c``).
     Returns (the new onset, the shift (s, negative: earlier), the halves' exit search
-    window (periods, before the shifts), whether the window was moved with the shift,
+    window (periods, before the shifts: the full record's for the first lobe, the
+    cross-band one otherwise), whether the halves walk back to the first lobe too, the
     warning) when it moves, else None."""
     if timing is None or not math.isfinite(tau_a):
         return None
@@ -1317,10 +1317,9 @@ def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
             # relative to the alignment before the shifts: the halves' window below
             # subtracts the total shift (tau_c)
             return first, shift, cross, False, note
-        # (as measured in docs/diagnosis.md: this moves the halves' window |shift|
-        # later than the full record's - see "Consistency gates")
-        w = timing.window
-        return first, shift, (w[0] - shift / period, w[1] - shift / period), True, note
+        # the halves search where the full record did (relative to the alignment before
+        # the shifts, like the cross-band window) and walk back to the first lobe alike
+        return first, shift, timing.window, True, note
     return None
 
 
@@ -1400,14 +1399,14 @@ def _halves_decision(dt: float, halves: tuple[tuple[float, float], tuple[float, 
     """The interval after the split-half checks on the halves' (exit, entry) onsets
     ``halves`` (:func:`split_half_events`): refused (:func:`halves_gate`, or for the reason
     ``refused`` found before the halves: too few passes or per-pass intervals,
-    :func:`exit_lobe_conflict`), given
-    the halves' ambiguity as standard error (and the earlier-exit half's interval when the
-    full average followed a later exit lobe, :func:`halves_exit_lobe`), or replaced by the
-    halves' consensus (:func:`halves_consensus`) - refused instead when that moves the
-    interval by more than half a ``beat`` (s, 0 without beats) of the exit's ringing: a lobe
-    ambiguity. ``per_pass`` are the finite per-pass intervals (s). Returns (interval (s, NaN
-    when refused), its standard error (s) or None, the refusal reason, whether the consensus
-    was used, the warnings to show, '; '-joined, or '')."""
+    :func:`exit_lobe_conflict`), given the halves' ambiguity as standard error (and the
+    earlier-exit half's interval when the full average followed a later exit lobe,
+    :func:`halves_exit_lobe`), or replaced by the halves' consensus
+    (:func:`halves_consensus`) - refused instead when that moves the interval by more than
+    half a ``beat`` (s, 0 without beats) of the exit's ringing: a lobe ambiguity.
+    ``per_pass`` are the finite per-pass intervals (s). Returns (interval (s, NaN when
+    refused), its standard error (s) or None, the refusal reason, whether the consensus was
+    used, the warnings to show, '; '-joined, or '')."""
     half_dt = _half_intervals(halves)
     exit_rejected, amb = halves_gate(dt, half_dt, per_pass)
     exit_rejected = refused or exit_rejected
@@ -1539,10 +1538,10 @@ class RobustDetector(DetectorBase):
         raw_e = _kept_profile(avgs.win_e, keep, grid, how) if ker is not None else None
         tau_a, strength = _entry_rise(avg_e, raw_e, grid.tau, thr, rise, w_pre, smooth)
         # the halves' exit search window (periods, relative to the alignment before the
-        # shifts) and whether it moved with the shift to the first lobe
+        # shifts) and whether they walk back to the first lobe
         win_w = timing.window if timing is not None else EXIT_WINDOW
         moved_first = False
-        move = _first_lobe_move(earlier, timing, tau_c, tau_a, rise, T)
+        move = _first_lobe_move(earlier, timing, tau_c, tau_a, rise)
         if move is not None:
             tau_c, shift, win_w, moved_first, note = move
             warnings.append(note)
