@@ -681,7 +681,7 @@ def replicate_scatter(runs: list[np.ndarray]) -> tuple[float, int]:
 
 def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: float, *,
                              detector: str = "", seed: int = 0, n_refine: int = 3,
-                             replicates: int = 3, coarse_replicates: int = 1,
+                             replicates: int = 3, coarse_replicates: int = 3,
                              progress: ProgressCallback | None = None,
                              cancel: threading.Event | None = None
                              ) -> tuple[CalibrationCurve, dict[str, Any]]:
@@ -689,7 +689,10 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
 
     1. Every coarse candidate length (m) is simulated ``coarse_replicates`` times with
        independent seeds (noise, slip jitter) and measured
-       (:func:`bearingdx.sizing.calibration_curve`); its dt is the median of the runs.
+       (:func:`bearingdx.sizing.calibration_curve`); its dt is the median of the runs (of
+       the model campaign's 554 single coarse runs, 7.8 % were off their own kinematic
+       interval by more than 15 %, and a coarse point can bracket the solution;
+       docs/diagnosis.md, "Fourth round").
        A run whose detection lies more than :data:`KINEMATIC_TOLERANCE` from its own
        kinematic interval (when the simulator gives it) counts as failed
        (``info["off_kinematics_mm"]`` lists their lengths).
