@@ -771,7 +771,8 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
             info["replicate_dt_std_s"] = math.sqrt(ss / info["replicate_dof"])
     La, da = np.array(L_all), np.array(d_all)
     keep = monotone_subset(La, da)
-    dropped = sorted(set(range(La.size)) - set(keep.tolist()))
+    # a length whose every run failed (NaN) is not a point that broke the rise
+    dropped = sorted(set(np.flatnonzero(np.isfinite(da)).tolist()) - set(keep.tolist()))
     info["rejected_mm"] = [float(La[i]) * 1e3 for i in dropped]
     info["off_kinematics_mm"] = [v * 1e3 for v in off]
     info["points_mm"] = (La * 1e3).tolist()
