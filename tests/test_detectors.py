@@ -707,12 +707,12 @@ def test_model_record_whose_bands_time_different_exit_lobes_is_not_sized():
 
 
 def test_few_per_pass_intervals_leave_the_interval_unmeasured():
-    from bearingdx.detectors.robust import SPARSE_PASSES, _few_intervals_reason
+    from bearingdx.detectors.robust import SPARSE_PASSES, _sparse_reason
 
-    assert _few_intervals_reason(SPARSE_PASSES, 86) == ""
-    assert "only 6 of ~86 expected passes" in _few_intervals_reason(6, 86)
+    assert _sparse_reason(SPARSE_PASSES, 86, intervals=True) == ""
+    assert "only 6 of ~86 expected passes" in _sparse_reason(6, 86, intervals=True)
     # a short record: half its passes suffice
-    assert _few_intervals_reason(5, 10) == ""
+    assert _sparse_reason(5, 10, intervals=True) == ""
 
 
 def test_model_record_with_a_handful_of_per_pass_intervals_is_not_sized():

@@ -1004,29 +1004,24 @@ def _exit_peaks(env_x: np.ndarray, fs: float, period: float, expected: float,
     return peaks, notes
 
 
-def _few_intervals_reason(n_intervals: int, expected: float) -> str:
-    """Why ``n_intervals`` per-pass entry-exit intervals in a record expected to hold
-    ``expected`` passes are too few to check the interval with ('' when they are enough,
-    :data:`SPARSE_PASSES`, as for the exit impulses)."""
-    if n_intervals >= min(0.5 * expected, SPARSE_PASSES):
+def _sparse_reason(n: int, expected: float, intervals: bool = False) -> str:
+    """Why ``n`` exit impulses (or, with ``intervals``, per-pass entry-exit intervals) in a
+    record expected to hold ``expected`` passes are too few to measure the interval from
+    ('' when they are enough, :data:`SPARSE_PASSES`)."""
+    if n >= min(0.5 * expected, SPARSE_PASSES):
         return ""
-    # the halves gate's standard error and the interval's own come from the per-pass
-    # scatter: from a handful of passes it is unknown
-    return (f"only {n_intervals} of ~{expected:.0f} expected passes show both an entry and "
-            f"an exit: fewer than {SPARSE_PASSES} per-pass intervals leave their scatter, "
-            "and so the check of the odd against the even passes, unknown, so the interval "
-            "is not measured (a longer record, or a band where the impacts stand out)")
-
-
-def _sparse_reason(n_peaks: int, expected: float) -> str:
-    """Why ``n_peaks`` exit impulses in a record expected to hold ``expected`` passes are too
-    few to measure the interval from ('' when they are enough, :data:`SPARSE_PASSES`)."""
-    if n_peaks >= min(0.5 * expected, SPARSE_PASSES):
-        return ""
+    if intervals:
+        # the halves gate's standard error and the interval's own come from the per-pass
+        # scatter: from a handful of passes it is unknown
+        return (f"only {n} of ~{expected:.0f} expected passes show both an entry and an "
+                f"exit: fewer than {SPARSE_PASSES} per-pass intervals leave their scatter, "
+                "and so the check of the odd against the even passes, unknown, so the "
+                "interval is not measured (a longer record, or a band where the impacts "
+                "stand out)")
     # a record holding many passes of which a handful clear the floor: those are
     # where noise added to a weak impulse, and the odd/even halves (a few passes
     # each) cannot check what their average timed
-    return (f"only {n_peaks} of ~{expected:.0f} expected exit impulses stand "
+    return (f"only {n} of ~{expected:.0f} expected exit impulses stand "
             "clear of the noise floor and period tracking finds no steady train: "
             f"fewer than {SPARSE_PASSES} passes cannot be checked against each "
             "other (odd and even halves), so the interval is not measured (a "
@@ -1573,7 +1568,7 @@ class RobustDetector(DetectorBase):
                                             moved_first)
                 half_dt = _half_intervals(half_ev)
             d = t_exit - t_entry
-            few = _few_intervals_reason(int(np.isfinite(d).sum()), expected)
+            few = _sparse_reason(int(np.isfinite(d).sum()), expected, intervals=True)
             dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
                 dt_avg, half_ev, d[np.isfinite(d)], band_e, sparse or conflict or few,
                 smooth)
