@@ -645,10 +645,11 @@ def exit_lobe_conflict(tau_c: float, unc: float, onsets: list[tuple[float, float
         return ""
     o, u = min(far, key=lambda v: v[1])
     d = abs(o - tau_c)
-    return (f"the exit onset is ambiguous: the best resolved timing band puts it "
-            f"{(o - tau_c) * 1e3:+.3g} ms from where another band does ({d / beat:.1f} beats "
-            f"of the exit's ringing, {d / math.hypot(u, unc):.0f} standard errors): the "
-            "bands time different lobes, so the interval is not measured")
+    return (f"the exit onset is ambiguous: another timing band puts it {d * 1e3:.3g} ms "
+            f"{'earlier' if o < tau_c else 'later'} than the best resolved one does "
+            f"({d / beat:.1f} beats of the exit's ringing, {d / math.hypot(u, unc):.0f} "
+            "standard errors): the bands time different lobes, so the interval is not "
+            "measured")
 
 
 def _insignificant(diff: float, se: float, ref: float) -> bool:
