@@ -350,6 +350,18 @@ _RING = (3, 8)
 _LOOSE_MIN_SPACING_BINS = 10
 
 
+def _shaft_order_tol(c: float | np.ndarray, df: float) -> float | np.ndarray:
+    """Half-width (Hz) of the window in which a line at the shaft order (or sub-harmonic
+    order) ``c`` (Hz, scalar or array) is searched: 2 bins + 0.2 % (speed error)."""
+    return 2 * df + 0.002 * c
+
+
+def _window_bins(c: float, tol: float, df: float) -> tuple[int, int]:
+    """First and last bin (never bin 0) of the window ``c +- tol`` (Hz) at bin spacing
+    ``df``; the last may lie beyond the spectrum (callers check)."""
+    return max(int(np.ceil((c - tol) / df)), 1), int(np.floor((c + tol) / df))
+
+
 def _binom_tail(k_total: int, m: int, u: float) -> float:
     """Pr(at least ``m`` of ``k_total`` independent uniform p-values are <= ``u``)."""
     return float(sum(math.comb(k_total, k) * u**k * (1 - u) ** (k_total - k)
@@ -422,7 +434,7 @@ def _looseness_combs(
             if math.gcd(j, q) != 1:
                 continue
             c = j * fr / q
-            tol = 2 * df + 0.002 * c
+            tol = _shaft_order_tol(c, df)
             if c + tol + (ring_out + 3) * df >= nP * df:
                 break
             if any(c + tol >= a and c - tol <= b for a, b in avoid):
@@ -436,7 +448,7 @@ def _looseness_combs(
         jj = np.concatenate([np.asarray(js, dtype=float) for _, js, _ in plan])
         r_out = np.concatenate([np.full(len(js), ro) for _, js, ro in plan])
         c = jj * fr / qq
-        tol = 2 * df + 0.002 * c
+        tol = _shaft_order_tol(c, df)
         i0 = np.maximum(np.ceil((c - tol) / df).astype(int), 1)
         i1 = np.floor((c + tol) / df).astype(int)
         w = i1 - i0 + 1
@@ -487,8 +499,7 @@ def subharmonic_tooth_level(R: np.ndarray, df: float, fr: float, q: int, p: int)
         if pp <= 0 or pp % q == 0:
             continue
         c = pp * fr / q
-        tol = 2 * df + 0.002 * c
-        i0, i1 = max(int(np.ceil((c - tol) / df)), 1), int(np.floor((c + tol) / df))
+        i0, i1 = _window_bins(c, _shaft_order_tol(c, df), df)
         if i1 >= R.size or i1 < i0:
             continue
         vals.append(float(R[i0:i1 + 1].max()))
@@ -754,11 +765,11 @@ def identify_fault(
             j = i0 + int(np.argmax(P[i0:i1 + 1]))
             ratio = P[j] / fl
             k = round(f[j] / freqs.fr)
-            shaft = k >= 1 and abs(f[j] - k * freqs.fr) <= 2 * df + 0.002 * f[j]
+            shaft = k >= 1 and abs(f[j] - k * freqs.fr) <= _shaft_order_tol(f[j], df)
             sub_q, sub_why, above, sub_level = None, None, None, None
             for q, info in subsync.items():
                 p_q = round(f[j] * q / freqs.fr)
-                if not p_q % q or abs(f[j] - p_q * freqs.fr / q) > 2 * df + 0.002 * f[j]:
+                if not p_q % q or abs(f[j] - p_q * freqs.fr / q) > _shaft_order_tol(f[j], df):
                     continue
                 # a looseness tooth stands no higher than the comb's fundamental (an impact
                 # train's SES teeth decay with order) nor than its neighbouring teeth (they
@@ -926,7 +937,7 @@ def identify_fault(
             for m in range(-2, 3):
                 c = h * fw + m * fm
                 tol = (2 + h / 2) * df
-                i0, i1 = max(int(np.ceil((c - tol) / df)), 1), int(np.floor((c + tol) / df))
+                i0, i1 = _window_bins(c, tol, df)
                 if i1 < i0 or i0 >= Q.size:
                     continue
                 i1 = min(i1, Q.size - 1)
