@@ -45,6 +45,9 @@ DEFAULT_MODEL = "tehl-5dof"
 #: Depth assumed by the *simulations* (calibration, comparison) when the user gives none:
 #: the paper's 1.25 mm. Sizing itself never assumes a depth (bridged regime, stated).
 DEFAULT_SIM_DEPTH = 1.25e-3
+#: Simulated records per calibration length, and the first simulation seed (analyze).
+DEFAULT_CALIBRATION_REPLICATES = 3
+DEFAULT_CALIBRATION_SEED = 1000
 
 
 @dataclass(frozen=True, eq=False)
@@ -196,6 +199,8 @@ def analyze(
     calibrate: bool = False,
     calibration_sizes_mm: list[float] | None = None,
     calibration_duration: float | None = None,
+    calibration_replicates: int = DEFAULT_CALIBRATION_REPLICATES,
+    calibration_seed: int = DEFAULT_CALIBRATION_SEED,
     compare: bool = True,
     model: str = DEFAULT_MODEL,
     size_any_fault: bool = False,
@@ -239,6 +244,15 @@ def analyze(
         estimate), then 3 more inside the bracket that holds the measured interval.
     calibration_duration : float, optional
         Simulated seconds per candidate; default min(record, 1 s) and >= 30 ball passes.
+    calibration_replicates : int
+        Simulated records per candidate size (independent noise and slip jitter; the median
+        dt is used). More replicates cut the calibration's own scatter, at proportional cost:
+        on 10 model records (5 seeds each) 5 instead of 3 took the seed-to-seed standard
+        deviation of the calibrated size from 0.77 to 0.45 % (median; worst record 6.3 ->
+        4.8 %) for 8.5 -> 12.9 s on a 10 s record (docs/diagnosis.md, "Fifth round").
+    calibration_seed : int
+        First seed of the simulated records. The calibrated size is one draw: another seed
+        shows the calibration's own scatter.
     compare : bool
         Simulate a reference at the estimated size and compare the spectra (Table 5 form).
     model : str
@@ -273,6 +287,8 @@ def analyze(
     if load_n is not None and not (math.isfinite(load_n) and load_n > 0):
         raise ParameterError(f"radial load must be a positive number of newtons, got {load_n}: "
                              "give --load-n F with F > 0")
+    cal_settings = _CalibrationSettings.checked(calibration_sizes_mm, calibration_duration,
+                                                calibration_replicates, calibration_seed)
     if load_n is None:
         meta_load = sig.metadata.get("radial_load_n")
         load_assumed = not meta_load
@@ -349,8 +365,7 @@ def analyze(
                 report(progress, 0.3, "model calibration")
                 size = _calibrate(size, x, fs_used, brg, rpm_used, load_n, depth, model,
                                   det, detector, dparams, detections, reg, ctx,
-                                  calibration_sizes_mm, calibration_duration, diag, options,
-                                  warnings, progress, cancel)
+                                  cal_settings, diag, options, warnings, progress, cancel)
             elif calibrate:
                 warnings.append("model calibration skipped: the double impact is below "
                                 "resolution")
@@ -373,10 +388,33 @@ def analyze(
                           _versions())
 
 
+@dataclass(frozen=True)
+class _CalibrationSettings:
+    """What :func:`analyze` was asked for the model calibration (candidate sizes mm, s per
+    simulated record, simulated records per size, first seed)."""
+
+    sizes_mm: list[float] | None
+    duration: float | None
+    replicates: int
+    seed: int
+
+    @classmethod
+    def checked(cls, sizes_mm, duration, replicates, seed) -> _CalibrationSettings:
+        if isinstance(replicates, bool) or not isinstance(replicates, (int, np.integer)) \
+                or not 1 <= replicates <= 50:
+            raise ParameterError(f"calibration replicates must be a whole number 1-50, got "
+                                 f"{replicates!r}: give --calibration-replicates N")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ParameterError(f"calibration seed must be a whole number >= 0, got {seed!r}: "
+                                 "give --calibration-seed S")
+        return cls(sizes_mm, duration, int(replicates), int(seed))
+
+
 def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dparams,
-               detections, reg, ctx, sizes_mm, duration, diag, options, warnings, progress,
-               cancel) -> SpallSize:
+               detections, reg, ctx, settings: _CalibrationSettings, diag, options, warnings,
+               progress, cancel) -> SpallSize:
     T = ctx.fault_period
+    sizes_mm, duration = settings.sizes_mm, settings.duration
     if duration is None:
         duration = max(min(x.size / fs, 1.0), 30 * T)
     # the same detector with the bands it chose on the measured record, so every candidate
@@ -404,10 +442,12 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
         report(progress, 0.3 + 0.5 * frac, msg)
 
     curve, info = robust_calibration_curve(measure, sim, lengths, depth, size.dt,
-                                           detector=detector, seed=1000,
-                                           n_refine=0 if sizes_mm else 3, progress=sub,
-                                           cancel=cancel)
-    options.update(calibration_sizes_mm=(lengths * 1e3).tolist(),
+                                           detector=detector, seed=settings.seed,
+                                           n_refine=0 if sizes_mm else 3,
+                                           replicates=settings.replicates,
+                                           coarse_replicates=settings.replicates,
+                                           progress=sub, cancel=cancel)
+    options.update(calibration_sizes_mm=(lengths * 1e3).tolist(), calibration_seed=settings.seed,
                    calibration_duration_s=duration, calibration_snr_db=snr,
                    calibration_slip=slip, calibration_refined_mm=info["refined_mm"],
                    calibration_replicates=info["replicates"],

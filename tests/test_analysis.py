@@ -115,6 +115,36 @@ def test_cli_analyze_json_and_detectors(sim_file, capsys, tmp_path):
     assert main(["analyze", str(path), "--detector", "nope"]) == 2
     assert "unknown detector" in capsys.readouterr().err
     assert main(["analyze", str(tmp_path / "missing.csv")]) == 2
+    assert main(["analyze", str(path), "--calibration-replicates", "0"]) == 2
+    assert "--calibration-replicates N" in capsys.readouterr().err
+
+
+def test_calibration_replicates_and_seed_are_used_and_reported(sim_file):
+    path, _ = sim_file
+    kw = dict(calibrate=True, compare=False, spall_depth_mm=DEPTH * 1e3,
+              calibration_duration=0.5)
+    one = analyze(path, calibration_replicates=1, calibration_seed=7, **kw)
+    o = one.options
+    assert (o["calibration_replicates"], o["calibration_coarse_replicates"],
+            o["calibration_seed"]) == (1, 1, 7)
+    # one simulated record per length: no replicate scatter to pool
+    assert o["calibration_replicate_dt_std_s"] is None
+    sp = one.to_dict()["spall"]
+    assert sp["method"] == "model-calibrated"
+    assert sp["length_mm"] == pytest.approx(L * 1e3, rel=0.05)
+    other = analyze(path, calibration_replicates=1, calibration_seed=8, **kw)
+    assert other.options["calibration_seed"] == 8
+    assert other.options["calibration_points"] != o["calibration_points"]
+
+
+def test_bad_calibration_settings_are_refused():
+    x = np.random.default_rng(2).standard_normal(24000)
+    for bad in (0, -1, 51, 2.5, True, "3"):
+        with pytest.raises(ParameterError, match="--calibration-replicates"):
+            analyze(x, fs=12000.0, rpm=1797.0, calibration_replicates=bad)
+    for bad in (-1, 1.5, None):
+        with pytest.raises(ParameterError, match="--calibration-seed"):
+            analyze(x, fs=12000.0, rpm=1797.0, calibration_seed=bad)
 
 
 CWRU_EXPECTED = {"97": "none", "105": "inner", "118": None, "130": "outer", "197": None,

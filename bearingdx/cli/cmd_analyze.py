@@ -47,6 +47,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     cal.add_argument("--no-calibrate", dest="calibrate", action="store_false",
                      help="geometric sizing only (default)")
     p.set_defaults(calibrate=False)
+    p.add_argument("--calibration-replicates", type=int, metavar="N",
+                   help="simulated records per candidate size (default 3; more: less "
+                        "scatter of the calibrated size, proportionally more time)")
+    p.add_argument("--calibration-seed", type=int, metavar="S",
+                   help="first seed of the simulated records (default 1000; another seed "
+                        "shows the calibration's own scatter)")
     p.add_argument("--no-compare", action="store_true",
                    help="skip the simulated reference and the spectrum comparison")
     p.add_argument("--model", default="tehl-5dof", help="dynamic model for the simulations")
@@ -67,12 +73,14 @@ def run(args: argparse.Namespace) -> int:
     channel: str | int | None = args.channel
     if channel is not None and channel.isdigit():
         channel = int(channel)
+    given = {k: v for k, v in (("calibration_replicates", args.calibration_replicates),
+                               ("calibration_seed", args.calibration_seed)) if v is not None}
     result = analyze(
         args.file, channel=channel, bearing=bearing, rpm=args.rpm, fs=args.fs,
         load_n=args.load_n, detector=args.detector, detector_params=dict(args.param),
         spall_depth_mm=args.spall_depth_mm, regime=args.regime, calibrate=args.calibrate,
         compare=not args.no_compare, model=args.model,
-        progress=None if (args.quiet or args.json) else stderr_progress,
+        progress=None if (args.quiet or args.json) else stderr_progress, **given,
     )
     if args.report:
         from ..report import write_report
