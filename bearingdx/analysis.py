@@ -46,7 +46,7 @@ DEFAULT_MODEL = "tehl-5dof"
 #: the paper's 1.25 mm. Sizing itself never assumes a depth (bridged regime, stated).
 DEFAULT_SIM_DEPTH = 1.25e-3
 #: Simulated records per calibration length, and the first simulation seed (analyze).
-DEFAULT_CALIBRATION_REPLICATES = 3
+DEFAULT_CALIBRATION_REPLICATES = 5
 DEFAULT_CALIBRATION_SEED = 1000
 
 
@@ -161,11 +161,10 @@ def _simulator(bearing: Bearing, rpm: float, load_n: float, fs: float, duration:
 
     op = OperatingPoint(rpm, load_n, slip=slip)
 
+    # no warnings.catch_warnings here: the runs go to threads (the caller silences them)
     def run(length: float, depth: float | None, seed: int) -> tuple[np.ndarray, float, float]:
-        with _warnings.catch_warnings():
-            _warnings.simplefilter("ignore")
-            sim = simulate(bearing, op, OuterRaceSpall(length, depth or DEFAULT_SIM_DEPTH),
-                           model=model, fs=fs, duration=duration, seed=seed, snr_db=snr_db)
+        sim = simulate(bearing, op, OuterRaceSpall(length, depth or DEFAULT_SIM_DEPTH),
+                       model=model, fs=fs, duration=duration, seed=seed, snr_db=snr_db)
         return sim.signal.channel(0), sim.signal.fs, sim.events.impulse_interval
 
     return run
@@ -249,7 +248,7 @@ def analyze(
         dt is used). More replicates cut the calibration's own scatter, at proportional cost:
         on 10 model records (5 seeds each) 5 instead of 3 took the seed-to-seed standard
         deviation of the calibrated size from 0.77 to 0.45 % (median; worst record 6.3 ->
-        4.8 %) for 8.5 -> 12.9 s on a 10 s record (docs/diagnosis.md, "Fifth round").
+        4.8 %); the runs use every CPU (docs/diagnosis.md, "Fifth round").
     calibration_seed : int
         First seed of the simulated records. The calibrated size is one draw: another seed
         shows the calibration's own scatter.
@@ -388,6 +387,14 @@ def analyze(
                           _versions())
 
 
+def _workers() -> int:
+    """CPUs this process may use (its affinity where the OS tells it)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
 @dataclass(frozen=True)
 class _CalibrationSettings:
     """What :func:`analyze` was asked for the model calibration (candidate sizes mm, s per
@@ -441,12 +448,17 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
     def sub(frac: float, msg: str) -> None:
         report(progress, 0.3 + 0.5 * frac, msg)
 
-    curve, info = robust_calibration_curve(measure, sim, lengths, depth, size.dt,
-                                           detector=detector, seed=settings.seed,
-                                           n_refine=0 if sizes_mm else 3,
-                                           replicates=settings.replicates,
-                                           coarse_replicates=settings.replicates,
-                                           progress=sub, cancel=cancel)
+    with _warnings.catch_warnings():
+        # the simulator's own warnings (a candidate too short for fs, ...) concern the
+        # simulated records, not this one
+        _warnings.simplefilter("ignore")
+        curve, info = robust_calibration_curve(measure, sim, lengths, depth, size.dt,
+                                               detector=detector, seed=settings.seed,
+                                               n_refine=0 if sizes_mm else 3,
+                                               replicates=settings.replicates,
+                                               coarse_replicates=settings.replicates,
+                                               workers=_workers(), progress=sub,
+                                               cancel=cancel)
     options.update(calibration_sizes_mm=(lengths * 1e3).tolist(), calibration_seed=settings.seed,
                    calibration_duration_s=duration, calibration_snr_db=snr,
                    calibration_slip=slip, calibration_refined_mm=info["refined_mm"],
@@ -490,7 +502,9 @@ def _compare(x, fs, brg, rpm, load_n, length, depth, model, diag, ff):
 
     duration = min(x.size / fs, 2.0)
     run = _simulator(brg, rpm, load_n, fs, duration, model, None, 0.0)
-    ref, rfs, _ = run(length, depth, 7)
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("ignore")
+        ref, rfs, _ = run(length, depth, 7)
     band = tuple(diag.band_hz)
     f_m, a_m = diag.ses
     # the measured SES as the diagnosis computed it; the reference through the same band

@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 import threading
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -575,30 +576,54 @@ def _combine_solutions(sols: list[tuple[float, ...]]) -> tuple[float, float, flo
 
 def calibration_curve(detect: Callable[[np.ndarray, float], float], simulator: Simulator,
                       lengths: Sequence[float], depth: float | None, *, detector: str = "",
-                      seed: int = 0, progress: ProgressCallback | None = None,
+                      seed: int = 0, workers: int = 1, progress: ProgressCallback | None = None,
                       cancel: threading.Event | None = None) -> CalibrationCurve:
     """Run ``simulator`` at each candidate length and ``detect(samples, fs) -> dt`` on it
     (NaN where the detector raises a :class:`~bearingdx.errors.ParameterError`, and where
     the simulator gives the record's kinematic interval and the detection lies more than
     :data:`KINEMATIC_TOLERANCE` from it: a failed detection). The replicated,
     failure-resistant curve with refinement next to the solution is
-    :func:`robust_calibration_curve`."""
-    lengths = [float(v) for v in sorted(lengths)]
-    total = len(lengths)
-    done: list[tuple[float, float, float, bool]] = []
-    for L in lengths:
-        check_cancel(cancel)
-        report(progress, len(done) / total, f"calibration: simulating {L * 1e3:.2f} mm")
+    :func:`robust_calibration_curve`.
+
+    With ``workers`` > 1 the runs go to that many threads (the simulators' integrators
+    release the GIL); ``simulator`` and ``detect`` must then be thread-safe - no
+    ``warnings.catch_warnings`` inside them, for one: it swaps a process-wide filter list.
+    Each run keeps its seed (``seed`` + its index by length), so the curve does not depend
+    on ``workers``."""
+    runs = [(L, seed + i) for i, L in enumerate(sorted(float(v) for v in lengths))]
+    total = len(runs)
+
+    def run(L: float, run_seed: int) -> tuple[float, float, float, bool]:
         truth = math.nan
         try:
-            x, fs, *kin = simulator(L, depth, seed + len(done))
+            x, fs, *kin = simulator(L, depth, run_seed)
             truth = float(kin[0]) if kin else math.nan
             v = float(detect(x, fs))
         except ParameterError:
             v = math.nan
         off = (math.isfinite(v) and math.isfinite(truth)
                and abs(v - truth) > KINEMATIC_TOLERANCE * truth)
-        done.append((L, math.nan if off else v, truth, off))
+        return L, math.nan if off else v, truth, off
+
+    done: list[tuple[float, float, float, bool]] = []
+    if workers <= 1 or total <= 1:
+        for L, run_seed in runs:
+            check_cancel(cancel)
+            report(progress, len(done) / total, f"calibration: simulating {L * 1e3:.2f} mm")
+            done.append(run(L, run_seed))
+    else:
+        with ThreadPoolExecutor(max_workers=min(int(workers), total)) as pool:
+            futures = [pool.submit(run, L, run_seed) for L, run_seed in runs]
+            try:
+                for k, _ in enumerate(as_completed(futures)):
+                    check_cancel(cancel)
+                    report(progress, (k + 1) / total,
+                           f"calibration: {k + 1} of {total} simulated records measured")
+            except BaseException:
+                for f in futures:
+                    f.cancel()
+                raise
+            done = [f.result() for f in futures]
     report(progress, 1.0, "calibration done")
     done.sort()
     cols = list(zip(*done, strict=True)) if done else [(), (), (), ()]
@@ -641,7 +666,7 @@ def monotone_subset(lengths: np.ndarray, dt: np.ndarray) -> np.ndarray:
 
 
 def _replicated_points(measure, simulator, lengths, depth, replicates: int, seed: int,
-                       detector: str, progress, cancel
+                       detector: str, workers: int, progress, cancel
                        ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray,
                                   list[float]]:
     """Each length simulated ``replicates`` times (independent seeds); the median of the
@@ -651,7 +676,8 @@ def _replicated_points(measure, simulator, lengths, depth, replicates: int, seed
     reps = max(1, int(replicates))
     Ls = [float(v) for v in lengths]
     curve = calibration_curve(measure, simulator, [v for v in Ls for _ in range(reps)], depth,
-                              detector=detector, seed=seed, progress=progress, cancel=cancel)
+                              detector=detector, seed=seed, workers=workers,
+                              progress=progress, cancel=cancel)
     kin = curve.kinematic_dt if curve.kinematic_dt is not None else np.full(curve.dt.size,
                                                                              math.nan)
     out, runs, truth = [], [], []
@@ -681,11 +707,14 @@ def replicate_scatter(runs: list[np.ndarray]) -> tuple[float, int]:
 
 def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: float, *,
                              detector: str = "", seed: int = 0, n_refine: int = 3,
-                             replicates: int = 3, coarse_replicates: int = 3,
-                             progress: ProgressCallback | None = None,
+                             replicates: int = 5, coarse_replicates: int = 5,
+                             workers: int = 1, progress: ProgressCallback | None = None,
                              cancel: threading.Event | None = None
                              ) -> tuple[CalibrationCurve, dict[str, Any]]:
     """Model calibration curve dt(L) that resists failed detections on simulated records.
+
+    (5 replicates, was 3: the calibrated size's seed-to-seed scatter on model records fell
+    from 0.77 to 0.45 % sd; docs/diagnosis.md, "Fifth round".)
 
     1. Every coarse candidate length (m) is simulated ``coarse_replicates`` times with
        independent seeds (noise, slip jitter) and measured
@@ -709,6 +738,8 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
        again. ``info["refined_mm"]`` lists the lengths of both rounds; the replicate
        scatter is pooled over them.
 
+    ``workers``: threads for the simulated runs (:func:`calibration_curve`).
+
     Returns the curve (every simulated length; NaN dt where a point was rejected or every
     run failed) and a dict of what was done (for the output).
     """
@@ -718,8 +749,8 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
 
     Lc, dc, _, kc, off = _replicated_points(measure, simulator,
                                             sorted(float(v) for v in lengths), depth,
-                                            coarse_replicates, seed, detector, sub(0.0, 0.5),
-                                            cancel)
+                                            coarse_replicates, seed, detector, workers,
+                                            sub(0.0, 0.5), cancel)
     L_all, d_all, k_all = list(Lc), list(dc), list(kc)
     info: dict[str, Any] = {"coarse_mm": (Lc * 1e3).tolist(),
                             "coarse_dt_s": [float(v) for v in dc],
@@ -757,7 +788,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
         new = np.linspace(lo, hi, n_refine + 2)[1:-1]
         Lr, dr, runs, kr, off_r = _replicated_points(
             measure, simulator, new, depth, replicates, seed + 7919 * (rnd + 1), detector,
-            sub(0.5 + 0.25 * rnd, 0.75 + 0.25 * rnd), cancel)
+            workers, sub(0.5 + 0.25 * rnd, 0.75 + 0.25 * rnd), cancel)
         L_all += list(Lr)
         d_all += list(dr)
         k_all += list(kr)

@@ -612,3 +612,46 @@ def test_calibration_drops_simulated_runs_off_their_own_kinematics():
     assert all(abs(measure(np.array([v]), _FS_C) / _bridged_dt(v) - 1) > KINEMATIC_TOLERANCE
                for v in off)
     assert cal.method == "model-calibrated" and cal.length == pytest.approx(true_L, rel=0.01)
+
+
+def test_parallel_calibration_runs_give_the_serial_curve_and_cancel():
+    """Runs in threads keep their seeds: the curve is the serial one (failed and
+    off-kinematics runs alike); progress comes from the calling thread; a cancel stops the
+    runs not yet started."""
+    import threading
+
+    from bearingdx.errors import Cancelled
+
+    def simulator(L, d, seed):
+        if seed % 5 == 3:
+            raise ParameterError("no double impact")
+        kin = 1.2 * L
+        off = 0.5 if seed % 7 == 2 else 0.01 * math.sin(seed)  # one run off its kinematics
+        return np.full(8, kin * (1 + off)), 1.0, kin
+
+    def measure(x, fs):
+        return float(x[0])
+
+    lengths = [v * 1e-3 for v in (0.5, 1.0, 1.5, 2.0) for _ in range(4)]
+    serial = calibration_curve(measure, simulator, lengths, None, seed=11)
+    seen = []
+    par = calibration_curve(measure, simulator, lengths, None, seed=11, workers=3,
+                            progress=lambda f, m: seen.append(threading.get_ident()))
+    np.testing.assert_array_equal(par.lengths, serial.lengths)
+    np.testing.assert_array_equal(par.dt, serial.dt)
+    np.testing.assert_array_equal(par.off_kinematics, serial.off_kinematics)
+    assert np.isnan(serial.dt).sum() >= 2 and serial.off_kinematics.any()
+    assert set(seen) == {threading.get_ident()}
+
+    cancel = threading.Event()
+    calls = []
+
+    def slow(L, d, seed):
+        calls.append(seed)
+        cancel.set()
+        threading.Event().wait(0.05)
+        return np.full(8, L), 1.0
+
+    with pytest.raises(Cancelled):
+        calibration_curve(measure, slow, lengths, None, workers=2, cancel=cancel)
+    assert len(calls) < len(lengths)

@@ -48,7 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="geometric sizing only (default)")
     p.set_defaults(calibrate=False)
     p.add_argument("--calibration-replicates", type=int, metavar="N",
-                   help="simulated records per candidate size (default 3; more: less "
+                   help="simulated records per candidate size (default 5; more: less "
                         "scatter of the calibrated size, proportionally more time)")
     p.add_argument("--calibration-seed", type=int, metavar="S",
                    help="first seed of the simulated records (default 1000; another seed "
