@@ -407,11 +407,13 @@ class _CalibrationSettings:
 
     @classmethod
     def checked(cls, sizes_mm, duration, replicates, seed) -> _CalibrationSettings:
-        if isinstance(replicates, bool) or not isinstance(replicates, (int, np.integer)) \
-                or not 1 <= replicates <= 50:
+        def whole(v: Any) -> bool:
+            return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+        if not (whole(replicates) and 1 <= replicates <= 50):
             raise ParameterError(f"calibration replicates must be a whole number 1-50, got "
                                  f"{replicates!r}: give --calibration-replicates N")
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        if not (whole(seed) and seed >= 0):
             raise ParameterError(f"calibration seed must be a whole number >= 0, got {seed!r}: "
                                  "give --calibration-seed S")
         return cls(sizes_mm, duration, int(replicates), int(seed))
