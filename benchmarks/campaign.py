@@ -5,12 +5,16 @@ with :func:`bearingdx.simulate.simulate` (kinematic ground truth), the robust de
 on it, and the spall is sized geometrically (the regime the physics implies for the depth) and
 model-calibrated (simulations of the *nominal* model at the measured conditions, same
 detector, through :func:`bearingdx.sizing.robust_calibration_curve` as ``analyze`` does:
-3 runs per candidate, points breaking the rise of dt with L rejected, 3 refined candidates
+5 runs per candidate, points breaking the rise of dt with L rejected, 3 refined candidates
 next to the solution). Reports the relative errors (median, max) of both; a case whose
 double impact the detector does not resolve counts as ``failed`` (no size is invented).
+With ``--calibration-seeds K`` each case is also calibrated with K - 1 other simulation
+seeds (the record unchanged): the calibration's own scatter (docs/diagnosis.md, "Fifth
+round").
 
     python benchmarks/campaign.py            # 24 random cases
     python benchmarks/campaign.py --n 60 --duration 1.0 --json out.json
+    python benchmarks/campaign.py --n 12 --calibration-seeds 5
 
 Timings depend on the machine (2 shared cores during development).
 """
@@ -27,7 +31,8 @@ import warnings
 import numpy as np
 
 
-def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
+def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offset: int = 0
+             ) -> dict:
     from bearingdx.bearings import get_bearing
     from bearingdx.defects import OuterRaceSpall
     from bearingdx.detectors import DetectionContext, get_detector
@@ -103,7 +108,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True) -> dict:
         curve, info = robust_calibration_curve(
             lambda sx, sfs: fixed.detect(sx, sfs, ctx).dt_best, simulator,
             default_candidates(geo.length, bearing=b), depth, geo.dt,
-            seed=1000 + case["seed"], n_refine=3)
+            seed=1000 + case["seed"] + cal_seed_offset, n_refine=3)
         scatter = info["replicate_dt_std_s"]
         cal = size_calibrated(geo, curve, fs, depth=depth, ball_radius=b.ball_diameter / 2,
                               bearing=b,
@@ -179,6 +184,22 @@ def summarise(rows: list[dict], key: str) -> dict:
             "max_abs_pct": float(e.max()), "p90_abs_pct": float(np.percentile(e, 90))}
 
 
+def scatter(rows: list[dict]) -> dict:
+    """The calibration's own scatter: per case, the standard deviation (%) of its calibrated
+    errors over the simulation seeds (cases sized with at least two seeds)."""
+    sds, errs = [], []
+    for r in rows:
+        v = [e for e in r.get("cal_err_pct_by_seed", []) if e is not None]
+        errs += [abs(e) for e in v]
+        if len(v) >= 2:
+            sds.append(float(np.std(v, ddof=1)))
+    if not sds:
+        return {"n_cases": 0}
+    return {"n_cases": len(sds), "median_sd_pct": float(np.median(sds)),
+            "max_sd_pct": float(max(sds)), "n_sizes": len(errs),
+            "sizes_over_10_pct": int(sum(e > 10 for e in errs))}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=24)
@@ -186,6 +207,8 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=1.0)
     ap.add_argument("--no-perturbations", action="store_true")
     ap.add_argument("--no-calibrate", action="store_true")
+    ap.add_argument("--calibration-seeds", type=int, default=1, metavar="K",
+                    help="calibrate each case with K simulation seeds (its scatter)")
     ap.add_argument("--json", help="write all rows and the summary here")
     ap.add_argument("--smoke", action="store_true",
                     help="CI: one short case without calibration, to check the script runs")
@@ -195,6 +218,10 @@ def main(argv=None) -> int:
     rows = []
     for c in cases(a.n, a.seed, not a.no_perturbations):
         r = run_case(c, a.duration, calibrate=not a.no_calibrate)
+        if not a.no_calibrate and a.calibration_seeds > 1:
+            r["cal_err_pct_by_seed"] = [r.get("cal_err_pct")] + [
+                run_case(c, a.duration, cal_seed_offset=10000 * k).get("cal_err_pct")
+                for k in range(1, a.calibration_seeds)]
         rows.append(r)
         print(f"L={c['length_mm']:.2f} rpm={c['rpm']:.0f} fs={c['fs']:.0f} snr={c['snr_db']:.0f} "
               f"depth={c['depth_mm']} {c['perturbation']:9s} regime={r.get('regime')} "
@@ -202,6 +229,8 @@ def main(argv=None) -> int:
               file=sys.stderr, flush=True)
     summary = {"geometric": summarise(rows, "geo_err_pct"),
                "calibrated": summarise(rows, "cal_err_pct")}
+    if a.calibration_seeds > 1:
+        summary["calibration_scatter"] = scatter(rows)
     print(json.dumps(summary, indent=2))
     if a.json:
         with open(a.json, "w") as fh:
