@@ -30,6 +30,7 @@ from .kinematics import FaultFrequencies, check_rpm, fault_frequencies
 from .progress import ProgressCallback, check_cancel, report
 from .signal import Signal
 from .sizing import (
+    CALIBRATION_REPLICATES,
     KINEMATIC_TOLERANCE,
     SpallSize,
     default_candidates,
@@ -45,8 +46,7 @@ DEFAULT_MODEL = "tehl-5dof"
 #: Depth assumed by the *simulations* (calibration, comparison) when the user gives none:
 #: the paper's 1.25 mm. Sizing itself never assumes a depth (bridged regime, stated).
 DEFAULT_SIM_DEPTH = 1.25e-3
-#: Simulated records per calibration length, and the first simulation seed (analyze).
-DEFAULT_CALIBRATION_REPLICATES = 5
+#: First seed of the calibration's simulated records (analyze).
 DEFAULT_CALIBRATION_SEED = 1000
 
 
@@ -198,7 +198,7 @@ def analyze(
     calibrate: bool = False,
     calibration_sizes_mm: list[float] | None = None,
     calibration_duration: float | None = None,
-    calibration_replicates: int = DEFAULT_CALIBRATION_REPLICATES,
+    calibration_replicates: int = CALIBRATION_REPLICATES,
     calibration_seed: int = DEFAULT_CALIBRATION_SEED,
     compare: bool = True,
     model: str = DEFAULT_MODEL,

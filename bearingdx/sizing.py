@@ -420,6 +420,11 @@ Simulator = Callable[[float, float | None, int],
 #: failures (docs/diagnosis.md, "Fourth round").
 KINEMATIC_TOLERANCE = 0.3
 
+#: Simulated records per calibration length (coarse and refined; was 3): with 5 the
+#: calibrated size's seed-to-seed scatter on model records fell from 0.77 to 0.45 % sd
+#: (median of 10 records; docs/diagnosis.md, "Fifth round").
+CALIBRATION_REPLICATES = 5
+
 
 @dataclass(frozen=True)
 class CalibrationCurve:
@@ -707,14 +712,12 @@ def replicate_scatter(runs: list[np.ndarray]) -> tuple[float, int]:
 
 def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: float, *,
                              detector: str = "", seed: int = 0, n_refine: int = 3,
-                             replicates: int = 5, coarse_replicates: int = 5,
+                             replicates: int = CALIBRATION_REPLICATES,
+                             coarse_replicates: int = CALIBRATION_REPLICATES,
                              workers: int = 1, progress: ProgressCallback | None = None,
                              cancel: threading.Event | None = None
                              ) -> tuple[CalibrationCurve, dict[str, Any]]:
     """Model calibration curve dt(L) that resists failed detections on simulated records.
-
-    (5 replicates, was 3: the calibrated size's seed-to-seed scatter on model records fell
-    from 0.77 to 0.45 % sd; docs/diagnosis.md, "Fifth round".)
 
     1. Every coarse candidate length (m) is simulated ``coarse_replicates`` times with
        independent seeds (noise, slip jitter) and measured
