@@ -31,8 +31,10 @@ from .progress import ProgressCallback, check_cancel, report
 from .signal import Signal
 from .sizing import (
     CALIBRATION_REPLICATES,
+    DEFAULT_CALIBRATION_SEED,
     KINEMATIC_TOLERANCE,
     SpallSize,
+    calibration_settings_problems,
     default_candidates,
     robust_calibration_curve,
     size_calibrated,
@@ -46,8 +48,6 @@ DEFAULT_MODEL = "tehl-5dof"
 #: Depth assumed by the *simulations* (calibration, comparison) when the user gives none:
 #: the paper's 1.25 mm. Sizing itself never assumes a depth (bridged regime, stated).
 DEFAULT_SIM_DEPTH = 1.25e-3
-#: First seed of the calibration's simulated records (analyze).
-DEFAULT_CALIBRATION_SEED = 1000
 
 
 @dataclass(frozen=True, eq=False)
@@ -407,15 +407,11 @@ class _CalibrationSettings:
 
     @classmethod
     def checked(cls, sizes_mm, duration, replicates, seed) -> _CalibrationSettings:
-        def whole(v: Any) -> bool:
-            return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-
-        if not (whole(replicates) and 1 <= replicates <= 50):
-            raise ParameterError(f"calibration replicates must be a whole number 1-50, got "
-                                 f"{replicates!r}: give --calibration-replicates N")
-        if not (whole(seed) and seed >= 0):
-            raise ParameterError(f"calibration seed must be a whole number >= 0, got {seed!r}: "
-                                 "give --calibration-seed S")
+        flags = {"replicates": "--calibration-replicates N", "seed": "--calibration-seed S"}
+        problems = calibration_settings_problems(replicates, seed)
+        if problems:
+            raise ParameterError("; ".join(f"{msg}: give {flags[k]}"
+                                           for k, msg in problems.items()))
         return cls(sizes_mm, duration, int(replicates), int(seed))
 
 

@@ -36,6 +36,11 @@ import numpy as np
 
 from .atomic import atomic_path
 from .errors import BearingdxError, ParameterError
+from .sizing import (
+    CALIBRATION_REPLICATES,
+    DEFAULT_CALIBRATION_SEED,
+    calibration_settings_problems,
+)
 
 FORMAT = "bearingdx-session"
 VERSION = 1
@@ -48,7 +53,7 @@ class SessionFileError(BearingdxError):
 
 @dataclass(frozen=True)
 class Parameters:
-    """Operating conditions and bearing of an analysis.
+    """Operating conditions and bearing of an analysis, and its model calibration.
 
     Parameters
     ----------
@@ -67,6 +72,11 @@ class Parameters:
         Lubricant name (see :func:`bearingdx.lubricant.get_lubricant`).
     spall_depth_m : float or None
         Spall depth in m (needed by the bottoming regime); None = unknown.
+    calibration_replicates : int
+        Simulated records per candidate size of the model calibration (1-50).
+    calibration_seed : int
+        First seed of the calibration's simulated records; another seed shows the
+        calibration's own scatter.
     """
 
     bearing: str = "paper-6205"
@@ -77,6 +87,8 @@ class Parameters:
     t_outer_k: float = 308.15
     lubricant: str = "no4106"
     spall_depth_m: float | None = None
+    calibration_replicates: int = CALIBRATION_REPLICATES
+    calibration_seed: int = DEFAULT_CALIBRATION_SEED
 
     def __post_init__(self) -> None:
         problems = validate_parameters(self)
@@ -108,6 +120,8 @@ def validate_parameters(p: Parameters) -> list[str]:
     if p.spall_depth_m is not None and not (math.isfinite(p.spall_depth_m)
                                             and 0 < p.spall_depth_m < 0.05):
         problems.append(f"spall depth must be within 0-50 mm, got {p.spall_depth_m * 1e3:g} mm")
+    problems += calibration_settings_problems(p.calibration_replicates,
+                                              p.calibration_seed).values()
     return problems
 
 
@@ -246,6 +260,8 @@ def save_session(session: Session, path: str | os.PathLike[str]) -> Path:
             par.attrs["t_outer_k"] = pp.t_outer_k
             par.attrs["lubricant"] = pp.lubricant
             par.attrs["spall_depth_m"] = _nan(pp.spall_depth_m)
+            par.attrs["calibration_replicates"] = pp.calibration_replicates
+            par.attrs["calibration_seed"] = pp.calibration_seed
             pro = f.create_group("processing")
             band = session.processing.band
             pro.attrs["band_low_hz"] = _nan(band[0] if band else None)
@@ -300,6 +316,10 @@ def load_session(path: str | os.PathLike[str]) -> Session:
                 load_n=float(par["load_n"]), t_inner_k=float(par["t_inner_k"]),
                 t_outer_k=float(par["t_outer_k"]), lubricant=_str(par["lubricant"]),
                 spall_depth_m=_opt(par["spall_depth_m"]),
+                # sessions saved before these settings existed used the defaults
+                calibration_replicates=int(par.get("calibration_replicates",
+                                                   CALIBRATION_REPLICATES)),
+                calibration_seed=int(par.get("calibration_seed", DEFAULT_CALIBRATION_SEED)),
             )
             lo, hi = _opt(pro["band_low_hz"]), _opt(pro["band_high_hz"])
             processing = Processing(band=None if lo is None or hi is None else (lo, hi),

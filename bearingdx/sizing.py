@@ -424,6 +424,26 @@ KINEMATIC_TOLERANCE = 0.3
 #: calibrated size's seed-to-seed scatter on model records fell from 0.77 to 0.45 % sd
 #: (median of 10 records; docs/diagnosis.md, "Fifth round").
 CALIBRATION_REPLICATES = 5
+#: First seed of the calibration's simulated records (analyze, the GUI's default).
+DEFAULT_CALIBRATION_SEED = 1000
+#: Most simulated records per calibration length a user may ask for.
+MAX_CALIBRATION_REPLICATES = 50
+
+
+def calibration_settings_problems(replicates: Any, seed: Any) -> dict[str, str]:
+    """Why ``replicates`` (simulated records per calibration length) or ``seed`` (first
+    simulation seed) cannot be used, keyed by ``"replicates"`` / ``"seed"``; empty when
+    both can."""
+    def whole(v: Any) -> bool:
+        return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+    problems = {}
+    if not (whole(replicates) and 1 <= replicates <= MAX_CALIBRATION_REPLICATES):
+        problems["replicates"] = (f"calibration replicates must be a whole number "
+                                  f"1-{MAX_CALIBRATION_REPLICATES}, got {replicates!r}")
+    if not (whole(seed) and seed >= 0):
+        problems["seed"] = f"calibration seed must be a whole number >= 0, got {seed!r}"
+    return problems
 
 
 @dataclass(frozen=True)

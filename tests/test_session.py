@@ -13,7 +13,8 @@ def _session():
     s = S.Session(source="/data/run1.h5", channel="acc_y", fs_override=None,
                   parameters=S.Parameters(bearing="cwru-de-6205", rpm=1797.0, load_n=750.0,
                                           t_inner_k=320.0, t_outer_k=310.0,
-                                          spall_depth_m=2.8e-4),
+                                          spall_depth_m=2.8e-4, calibration_replicates=3,
+                                          calibration_seed=77),
                   processing=S.Processing(band=(2000.0, 6000.0), cpw=True, med=False),
                   detector="robust", detector_params={"threshold": 0.4, "exit_band": None},
                   pass_period_s=1 / 107.36, results={"sizing": {"length_mm": 1.234}})
@@ -49,6 +50,19 @@ def test_custom_bearing_survives_the_round_trip(tmp_path):
     assert b.name == "mine" and b.n_balls == 8 and b.pitch_diameter == pytest.approx(0.03)
 
 
+def test_sessions_saved_before_the_calibration_settings_load_with_the_defaults(tmp_path):
+    from bearingdx.sizing import CALIBRATION_REPLICATES, DEFAULT_CALIBRATION_SEED
+
+    path = S.save_session(_session(), tmp_path / "old.bdxs.h5")
+    with h5py.File(path, "r+") as f:
+        for key in ("calibration_replicates", "calibration_seed"):
+            del f["parameters"].attrs[key]
+    p = S.load_session(path).parameters
+    assert (p.calibration_replicates, p.calibration_seed) == (CALIBRATION_REPLICATES,
+                                                              DEFAULT_CALIBRATION_SEED)
+    assert p.rpm == 1797.0                                   # the rest as saved
+
+
 def test_a_failed_save_leaves_the_previous_file_intact(tmp_path):
     path = S.save_session(_session(), tmp_path / "a.bdxs.h5")
     before = path.read_bytes()
@@ -82,6 +96,9 @@ def test_not_a_session_and_newer_versions_are_clear_errors(tmp_path):
     ({"load_n": -5.0}, "radial load"),
     ({"t_inner_k": 1000.0}, "inner raceway temperature"),
     ({"spall_depth_m": 0.0}, "spall depth"),
+    ({"calibration_replicates": 0}, "calibration replicates must be a whole number 1-50"),
+    ({"calibration_replicates": 2.5}, "calibration replicates"),
+    ({"calibration_seed": -1}, "calibration seed must be a whole number >= 0"),
 ])
 def test_impossible_parameters_are_refused(kwargs, match):
     with pytest.raises(ParameterError, match=match):

@@ -1093,7 +1093,8 @@ class MainWindow(QtWidgets.QMainWindow):
                       fs=self.session.fs_override, load_n=p.load_n, detector=detector,
                       detector_params=dparams,
                       spall_depth_mm=None if p.spall_depth_m is None else p.spall_depth_m * 1e3,
-                      size_any_fault=True)
+                      calibration_replicates=p.calibration_replicates,
+                      calibration_seed=p.calibration_seed, size_any_fault=True)
         kwargs.update(extra)
         source = self.session.source
 
@@ -1113,7 +1114,10 @@ class MainWindow(QtWidgets.QMainWindow):
 
         def then(result: Any) -> None:
             sp = result.spall.to_dict() if result.spall is not None else None
-            self.calibrated = {"spall": sp, "picks": picks}
+            opts = result.options
+            self.calibrated = {"spall": sp, "picks": picks,
+                               "runs": opts.get("calibration_replicates"),
+                               "seed": opts.get("calibration_seed")}
             self.session.results["calibrated"] = sp
             self._show_calibrated()
 
@@ -1135,6 +1139,8 @@ class MainWindow(QtWidgets.QMainWindow):
         L, u = sp.get("length_mm"), sp.get("uncertainty_mm")
         text = (f"{sp.get('method')}: L = {L:.3f} +- {u:.3f} mm" if L is not None and u
                 is not None else f"{sp.get('method')}: no size ({'; '.join(sp.get('notes', []))})")
+        if cal.get("runs") is not None:
+            text += f" ({cal['runs']} simulated runs / size, seed {cal['seed']})"
         if stale:
             text += " (picks changed since: run Analysis > Model-calibrated size again)"
         self.results_panel.calibrated.setText(text)

@@ -13,6 +13,7 @@ from ..errors import BearingdxError
 from ..lubricant import LUBRICANTS
 from ..report import spall_verdict
 from ..session import Parameters
+from ..sizing import MAX_CALIBRATION_REPLICATES
 from .backend import DetectorInfo, ParamSpec
 
 KELVIN = 273.15
@@ -185,7 +186,8 @@ class BearingEditor(QtWidgets.QDialog):
 
 
 class ParametersPanel(QtWidgets.QWidget):
-    """Bearing, rpm, load, raceway temperatures, lubricant and spall depth."""
+    """Bearing, rpm, load, raceway temperatures, lubricant and spall depth; the model
+    calibration's simulated records per size and first seed."""
 
     changed = QtCore.Signal()
 
@@ -221,11 +223,25 @@ class ParametersPanel(QtWidgets.QWidget):
                                  optional=True, placeholder="unknown")
         self.depth.setToolTip("needed by the bottoming regime; leave empty if unknown")
         form.addRow("spall depth", self.depth)
+        self.cal_replicates = QtWidgets.QSpinBox()
+        self.cal_replicates.setRange(1, MAX_CALIBRATION_REPLICATES)
+        self.cal_replicates.setSuffix(" runs / size")
+        self.cal_replicates.setToolTip(
+            "simulated records per candidate size of the model calibration: more cut the "
+            "calibration's own scatter, at proportional cost")
+        form.addRow("calibration", self.cal_replicates)
+        self.cal_seed = QtWidgets.QSpinBox()
+        self.cal_seed.setRange(0, 2**31 - 1)
+        self.cal_seed.setToolTip("first seed of the calibration's simulated records: another "
+                                 "seed shows the calibration's own scatter")
+        form.addRow("calibration seed", self.cal_seed)
         self.refresh_bearings()
         for w in (self.rpm, self.load, self.t_inner, self.t_outer, self.depth):
             w.valueChanged.connect(lambda *_: self.changed.emit())
-        self.bearing.currentIndexChanged.connect(lambda *_: self.changed.emit())
-        self.lubricant.currentIndexChanged.connect(lambda *_: self.changed.emit())
+        for w in (self.bearing, self.lubricant):
+            w.currentIndexChanged.connect(lambda *_: self.changed.emit())
+        for w in (self.cal_replicates, self.cal_seed):
+            w.valueChanged.connect(lambda *_: self.changed.emit())
         self.edit_bearing.clicked.connect(self.open_editor)
         self.set_parameters(Parameters())
 
@@ -256,13 +272,16 @@ class ParametersPanel(QtWidgets.QWidget):
             self.changed.emit()
 
     def set_parameters(self, p: Parameters) -> None:
-        for w in (self.bearing, self.lubricant):
+        quiet = (self.bearing, self.lubricant, self.cal_replicates, self.cal_seed)
+        for w in quiet:
             w.blockSignals(True)
         if self.bearing.findText(p.bearing) < 0:
             self.refresh_bearings()
         self.bearing.setCurrentText(p.bearing)
         self.lubricant.setCurrentText(p.lubricant)
-        for w in (self.bearing, self.lubricant):
+        self.cal_replicates.setValue(p.calibration_replicates)
+        self.cal_seed.setValue(p.calibration_seed)
+        for w in quiet:
             w.blockSignals(False)
         self.rpm.set_value(p.rpm)
         self.load.set_value(p.load_n)
@@ -279,6 +298,8 @@ class ParametersPanel(QtWidgets.QWidget):
             t_outer_k=(self.t_outer.value() or 0.0) + KELVIN,
             lubricant=self.lubricant.currentText() or "no4106",
             spall_depth_m=None if depth is None else depth * 1e-3,
+            calibration_replicates=self.cal_replicates.value(),
+            calibration_seed=self.cal_seed.value(),
         )
 
 

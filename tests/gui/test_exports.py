@@ -102,9 +102,17 @@ def test_cli_demo_with_display_opens_the_window_on_the_sample(monkeypatch, tmp_p
                     reason="bearingdx.analysis / simulate not available")
 def test_model_calibrated_size_and_its_curve(window, qtbot, tmp_path, errors):
     _picked_window(window, tmp_path)
+    # the panel's calibration settings reach the analysis and are shown with its result
+    window.params_panel.cal_replicates.setValue(2)
+    window.params_panel.cal_seed.setValue(1234)
+    p = window.session.parameters
+    assert (p.calibration_replicates, p.calibration_seed) == (2, 1234)
     job = window.calibrate()
     qtbot.waitUntil(lambda: window.job is None, timeout=600000)
     assert job.outcome == "finished", job.result
+    opts = job.result.options
+    assert (opts["calibration_replicates"], opts["calibration_seed"]) == (2, 1234)
+    assert "2 simulated runs / size, seed 1234" in window.results_panel.calibrated.text()
     sp = job.result.spall
     assert sp.method == "model-calibrated" or "did not bracket" in " ".join(sp.notes)
     curve = sp.calibration
