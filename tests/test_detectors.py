@@ -324,17 +324,18 @@ def test_halves_gate_follows_the_standard_error_of_the_halves_difference():
     rng = np.random.default_rng(3)
     per_pass = rng.normal(1e-3, 20e-6, 64)  # se of the halves' difference: 2 s / sqrt(n) = 5 us
     se = 2 * np.std(per_pass, ddof=1) / math.sqrt(per_pass.size)
-    assert halves_gate(1e-3, (1e-3, 1e-3 + 2 * se), per_pass) == ("", 0.0)   # within 3 se
+    assert halves_gate(1e-3, (1e-3, 1e-3 + 2 * se), per_pass) == ""   # within 3 se
     # significant, but within 10 % of the interval: not acted on
-    assert halves_gate(1e-3, (1e-3, 1.08e-3), per_pass) == ("", 0.0)
-    # significant and beyond 10 %: half the difference is the interval's standard error
-    why, amb = halves_gate(1e-3, (1e-3, 1.3e-3), per_pass)
-    assert why == "" and amb == pytest.approx(0.15e-3)
-    # the halves more than 50 % of the interval apart: not measured
-    why, amb = halves_gate(1e-3, (1e-3, 1.6e-3), per_pass)
-    assert "not resolved" in why and amb == 0.0
+    assert halves_gate(1e-3, (1e-3, 1.08e-3), per_pass) == ""
+    # significant and beyond 10 %: the halves time different events, not measured
+    why = halves_gate(1e-3, (1e-3, 1.12e-3), per_pass)
+    assert "1.12 ms" in why and "12% of the interval" in why and "not resolved" in why
+    assert "not resolved" in halves_gate(1e-3, (1e-3, 1.6e-3), per_pass)
+    # beyond 10 % but within 3 se of a noisy record: no evidence of two events
+    noisy = rng.normal(1e-3, 0.5e-3, 16)                # se of the difference: 0.25 ms
+    assert halves_gate(1e-3, (1e-3, 1.3e-3), noisy) == ""
     # a half without a measurement cannot confirm or contradict
-    assert halves_gate(1e-3, (1e-3, math.nan), per_pass) == ("", 0.0)
+    assert halves_gate(1e-3, (1e-3, math.nan), per_pass) == ""
 
 
 def test_halves_consensus_overrides_a_full_average_neither_half_shows():
@@ -623,26 +624,6 @@ def test_one_knock_in_one_pass_does_not_move_the_exit_to_the_high_band():
     assert not any("exit impact timed in" in w for w in det.warnings)
     assert not any("left out of the average" in w for w in det.warnings)  # not an outlier
     assert det.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
-
-
-def test_halves_exit_lobe_takes_the_half_whose_exit_is_the_first_lobe():
-    from bearingdx.detectors.robust import halves_exit_lobe
-
-    band = (628.0, 2500.0)  # 1/B = 0.53 ms
-    # odd passes: exit -0.36 ms, entry -1.63 ms (dt 1.28); even: exit 0.0, entry -1.83 (dt
-    # 1.84); the full average read 1.69 ms, near the later exit's half: it followed that lobe
-    halves = ((-0.355e-3, -1.631e-3), (0.003e-3, -1.833e-3))
-    d, why = halves_exit_lobe(1.694e-3, halves, band)
-    assert d == pytest.approx(1.276e-3) and "earlier-exit half" in why
-    # the full average already on the earlier exit's half: nothing to do
-    assert halves_exit_lobe(1.30e-3, halves, band)[1] == ""
-    # halves whose entries differ more than their exits: the disagreement is not the exit's
-    entry_split = ((0.0, -3.18e-3), (0.002e-3, -4.16e-3))
-    assert halves_exit_lobe(4.1e-3, entry_split, band)[1] == ""
-    # an earlier-exit half the entry band cannot resolve (or negative) is no interval
-    unresolved = ((-3.30e-3, -3.478e-3), (-3.795e-3, -3.487e-3))
-    assert halves_exit_lobe(3.48e-3, unresolved, band)[1] == ""
-    assert halves_exit_lobe(1.694e-3, ((math.nan, -1.6e-3), (0.0, -1.8e-3)), band)[1] == ""
 
 
 def test_exit_lobe_conflict_needs_a_band_a_lobe_away_beyond_its_uncertainty():

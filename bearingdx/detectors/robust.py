@@ -33,11 +33,11 @@ Method
    is not one, or proves to be the entry's own. The same picking on each
    pass, guided by the average, gives per-pass entry times.
 6. The interval is measured again on the odd and on the even passes
-   (:func:`split_half_dt`); a significant disagreement beyond 10 % of dt becomes the
-   interval's standard error, beyond 50 % the interval is refused
-   (:func:`halves_gate`, ``extra["exit_rejected_reason"]``). When the halves agree and the
-   full average lies beyond 3 standard errors and 10 % from their mean, the full average
-   locked on another lobe and the halves' mean is the interval
+   (:func:`split_half_dt`); a significant disagreement beyond 10 % of dt (the halves time
+   different events, and nothing in the record tells which is the impact) leaves the
+   interval unmeasured (:func:`halves_gate`, ``extra["exit_rejected_reason"]``). When the
+   halves agree and the full average lies beyond 3 standard errors and 10 % from their
+   mean, the full average locked on another lobe and the halves' mean is the interval
    (:func:`halves_consensus`, ``extra["halves_consensus"]``, a warning).
 7. When the per-pass intervals form two tight groups further apart than the entry band
    resolves (the passes timed two lobes of the entry's response) and the average sits on
@@ -614,12 +614,10 @@ SPARSE_PASSES = 10
 #: pass-to-pass noise).
 HALVES_Z = 3.0
 #: A halves disagreement smaller than this fraction of the interval is within the accuracy
-#: the sizing aims at (10 %, the issue's largest acceptable error) and is not acted on.
+#: the sizing aims at (10 %, the issue's largest acceptable error) and is not acted on; a
+#: larger significant one leaves the interval unmeasured (docs/diagnosis.md, "Sixth
+#: round").
 HALVES_TOLERANCE = 0.1
-#: Halves further apart than this fraction of the interval (the +-25 % a 1-sigma of half
-#: their difference then means; sizing's MAX_RELATIVE_UNCERTAINTY) leave the interval
-#: unmeasured: one half saw another event (a lobe one beat away, or another rise).
-HALVES_REFUSE = 0.5
 
 
 def exit_lobe_conflict(tau_c: float, unc: float, onsets: list[tuple[float, float]],
@@ -658,29 +656,30 @@ def _insignificant(diff: float, se: float, ref: float) -> bool:
     return diff <= HALVES_Z * se or diff <= HALVES_TOLERANCE * ref
 
 
-def halves_gate(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray
-                ) -> tuple[str, float]:
-    """Whether the odd- and even-pass intervals ``half_dt`` (s, :func:`split_half_dt`)
-    confirm the record's ``dt`` (s). Their difference has a standard error of
-    2 s / sqrt(n) (s the per-pass scatter of the ``per_pass`` intervals, n of them; each half
-    is a mean over n / 2). A difference beyond ``HALVES_Z`` of that *and* beyond
-    ``HALVES_TOLERANCE`` dt is a real ambiguity: half of it becomes the interval's
-    standard error; beyond ``HALVES_REFUSE`` dt the interval is refused. Returns (reason,
-    ''= accepted; ambiguity in s, 0 when the halves agree or cannot be compared)."""
+def halves_gate(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray) -> str:
+    """Why the odd- and even-pass intervals ``half_dt`` (s, :func:`split_half_dt`) do not
+    confirm the record's ``dt`` (s); '' when they do or cannot be compared. Their
+    difference has a standard error of 2 s / sqrt(n) (s the per-pass scatter of the
+    ``per_pass`` intervals, n of them; each half is a mean over n / 2). A difference beyond
+    ``HALVES_Z`` of that *and* beyond ``HALVES_TOLERANCE`` dt means the halves time
+    different events - an exit a lobe of the ringing apart, the trailing-edge kink before
+    the impact, an entry a lobe late - and neither the halves nor the full average tell
+    which one is the impact (choosing the earlier exit was right on some model records and
+    wrong on as many others: docs/diagnosis.md, "Sixth round"), so the interval is not
+    measured."""
     a, b = half_dt
     if not (math.isfinite(a) and math.isfinite(b)) or per_pass.size < 4:
-        return "", 0.0
+        return ""
     diff = abs(a - b)
     se = 2.0 * float(np.std(per_pass, ddof=1)) / math.sqrt(per_pass.size)
     if _insignificant(diff, se, dt):
-        return "", 0.0
-    if diff > HALVES_REFUSE * dt:
-        return (f"the odd and the even passes give entry-exit intervals of {a * 1e3:.3g} and "
-                f"{b * 1e3:.3g} ms ({diff / max(se, 1e-300):.0f} standard errors apart, more "
-                f"than {HALVES_REFUSE:.0%} of the interval): the two halves of the record "
-                "time different events (a lobe of the exit's ringing, or another rise), so "
-                "the interval is not measured; the double impact is not resolved"), 0.0
-    return "", 0.5 * diff
+        return ""
+    return (f"the odd and the even passes give entry-exit intervals of {a * 1e3:.4g} and "
+            f"{b * 1e3:.4g} ms ({diff / max(se, 1e-300):.0f} standard errors apart, "
+            f"{diff / dt:.0%} of the interval): the two halves of the record time different "
+            "events (a lobe of the exit's ringing, the trailing-edge kink, or another rise) "
+            "and nothing tells which is the impact, so the interval is not measured; the "
+            "double impact is not resolved")
 
 
 def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray,
@@ -785,36 +784,6 @@ def entry_lobe_mixture(per_pass: np.ndarray, dt: float, band_e: tuple[float, flo
         f"and the average was timed on the later one: the entry is the first lobe (the "
         f"de-stressing starts there), so the interval is {m * 1e3:.4g} ms, the median of the "
         "passes that timed it")
-
-
-def halves_exit_lobe(dt: float, halves: tuple[tuple[float, float], tuple[float, float]],
-                     band_e: tuple[float, float]) -> tuple[float, str]:
-    """The interval of the half whose exit is the earlier lobe, when the halves disagree.
-
-    ``halves`` are the odd and even passes' (exit, entry) onsets (s,
-    :func:`split_half_events`), ``dt`` (s) the full record's interval, which
-    :func:`halves_gate` found the halves to disagree about. When the halves' exits differ
-    more than their entries (the disagreement is in the exit: one half timed it on a later
-    lobe of the impact's ringing) and the full average lies nearer the half with the later
-    exit, the full average followed that lobe; the impact starts at the first lobe (as in
-    :func:`first_lobe_of_burst`), so the interval is the earlier-exit half's, provided it is
-    one the entry band resolves (:func:`entry_resolution_gate`). Returns (that interval,
-    warning) then, else (NaN, '')."""
-    (x0, a0), (x1, a1) = halves
-    if not all(math.isfinite(v) for v in (x0, a0, x1, a1, dt)):
-        return math.nan, ""
-    if not abs(x0 - x1) > abs(a0 - a1):
-        return math.nan, ""
-    early, late = ((x0, a0), (x1, a1)) if x0 < x1 else ((x1, a1), (x0, a0))
-    d_early, d_late = early[0] - early[1], late[0] - late[1]
-    if not abs(dt - d_late) < abs(dt - d_early) or d_early <= 0 \
-            or entry_resolution_gate(d_early, band_e):
-        return math.nan, ""
-    return d_early, (f"the odd and even passes time the exit {abs(x0 - x1) * 1e3:.3g} ms apart "
-                     f"(their entries {abs(a0 - a1) * 1e3:.3g} ms) and the full average "
-                     f"followed the later one ({dt * 1e3:.4g} ms): the impact starts at the "
-                     f"first lobe, so the interval is the earlier-exit half's, "
-                     f"{d_early * 1e3:.4g} ms")
 
 
 def entry_resolution_gate(dt: float, band_e: tuple[float, float]) -> str:
@@ -1395,28 +1364,16 @@ def _halves_decision(dt: float, halves: tuple[tuple[float, float], tuple[float, 
     """The interval after the split-half checks on the halves' (exit, entry) onsets
     ``halves`` (:func:`split_half_events`): refused (:func:`halves_gate`, or for the reason
     ``refused`` found before the halves: too few passes or per-pass intervals,
-    :func:`exit_lobe_conflict`), given the halves' ambiguity as standard error (and the
-    earlier-exit half's interval when the full average followed a later exit lobe,
-    :func:`halves_exit_lobe`), or replaced by the halves' consensus
+    :func:`exit_lobe_conflict`), or replaced by the halves' consensus
     (:func:`halves_consensus`) - refused instead when that moves the interval by more than
     half a ``beat`` (s, 0 without beats) of the exit's ringing: a lobe ambiguity.
     ``per_pass`` are the finite per-pass intervals (s). Returns (interval (s, NaN when
     refused), its standard error (s) or None, the refusal reason, whether the consensus was
     used, the warnings to show, '; '-joined, or '')."""
     half_dt = _half_intervals(halves)
-    exit_rejected, amb = halves_gate(dt, half_dt, per_pass)
-    exit_rejected = refused or exit_rejected
+    exit_rejected = refused or halves_gate(dt, half_dt, per_pass)
     if exit_rejected:
         return math.nan, None, exit_rejected, False, exit_rejected
-    if amb > 0:
-        note = (f"the odd and even passes give intervals {half_dt[0] * 1e3:.4g} and "
-                f"{half_dt[1] * 1e3:.4g} ms, further apart than their scatter allows: "
-                f"the events are not pinned to better than +-{amb * 1e3:.2g} ms, which "
-                "is the interval's standard error here")
-        d_early, why = halves_exit_lobe(dt, halves, band_e)
-        if why:
-            dt, note = d_early, note + "; " + why
-        return dt, max(_own_stderr(per_pass), amb), "", False, note
     m_h, why = halves_consensus(dt, half_dt, per_pass, band_e)
     if not why:
         return dt, None, "", False, ""
