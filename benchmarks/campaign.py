@@ -15,6 +15,7 @@ round").
     python benchmarks/campaign.py            # 24 random cases
     python benchmarks/campaign.py --n 60 --duration 1.0 --json out.json
     python benchmarks/campaign.py --n 12 --calibration-seeds 5
+    python benchmarks/campaign.py --pool runs/*.json   # pool the --json files of many runs
 
 Timings depend on the machine (2 shared cores during development).
 """
@@ -24,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 import time
 import warnings
@@ -181,7 +183,46 @@ def summarise(rows: list[dict], key: str) -> dict:
     if e.size == 0:
         return {"n": 0, "failed": n_fail}
     return {"n": int(e.size), "failed": n_fail, "median_abs_pct": float(np.median(e)),
-            "max_abs_pct": float(e.max()), "p90_abs_pct": float(np.percentile(e, 90))}
+            "max_abs_pct": float(e.max()), "p90_abs_pct": float(np.percentile(e, 90)),
+            "over_10_pct": int((e > 10).sum())}
+
+
+def pool(paths: list[str]) -> dict:
+    """Pooled summary of the ``--json`` files of several runs (one run = one seed's cases):
+    the calibrated and geometric errors over all rows, the runs that meet the issue's
+    target (calibrated median <= 3 % and max <= 10 %), the calibrated 1-sigma uncertainty's
+    coverage of the truth within 1 / 2 / 3 sigma, the sized cases > 10 % off (``run`` its
+    file, ``seed`` the case's simulation seed, i.e. its index in the run) and the reasons of
+    the cases not sized (their first 60 characters, numbers as #)."""
+    rows, per_run = [], {}
+    for path in paths:
+        with open(path) as fh:
+            run = json.load(fh)["rows"]
+        rows += [dict(r, run=path) for r in run]
+        cal = summarise(run, "cal_err_pct")
+        per_run[path] = bool(cal["n"]) and (cal["median_abs_pct"] <= 3
+                                            and cal["max_abs_pct"] <= 10)
+    z = np.array([abs(r["cal_mm"] - r["length_mm"]) / r["cal_unc_mm"] for r in rows
+                  if r.get("cal_mm") and r.get("cal_unc_mm")])
+    reasons: dict[str, int] = {}
+    for r in rows:
+        if r.get("cal_err_pct") is None:
+            why = re.sub(r"\d[\d.]*", "#", r.get("not_sized_reason") or r.get("error")
+                         or "calibration")[:60]
+            reasons[why] = reasons.get(why, 0) + 1
+    return {"geometric": summarise(rows, "geo_err_pct"),
+            "calibrated": summarise(rows, "cal_err_pct"),
+            "runs_in_target": f"{sum(per_run.values())} of {len(per_run)}",
+            "runs_failing_target": [p for p, ok in per_run.items() if not ok],
+            "coverage_1_2_3_sigma": [float(np.mean(z <= k)) for k in (1, 2, 3)] if z.size
+            else None,
+            "sized_over_10_pct": [{k: r.get(k) for k in ("run", "seed", "length_mm", "rpm",
+                                                         "fs", "snr_db", "depth_mm",
+                                                         "perturbation", "geo_err_pct",
+                                                         "cal_err_pct")}
+                                  for r in rows if r.get("cal_err_pct") is not None
+                                  and abs(r["cal_err_pct"]) > 10],
+            "not_sized": dict(sorted(reasons.items(), key=lambda kv: -kv[1]))}
 
 
 def scatter(rows: list[dict]) -> dict:
@@ -212,7 +253,12 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write all rows and the summary here")
     ap.add_argument("--smoke", action="store_true",
                     help="CI: one short case without calibration, to check the script runs")
+    ap.add_argument("--pool", nargs="+", metavar="JSON",
+                    help="summarise the --json files of earlier runs instead of running")
     a = ap.parse_args(argv)
+    if a.pool:
+        print(json.dumps(pool(a.pool), indent=2))
+        return 0
     if a.smoke:
         a.n, a.duration, a.no_calibrate = 1, 0.3, True
     rows = []
