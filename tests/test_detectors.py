@@ -653,7 +653,7 @@ def test_halves_consensus_a_beat_away_from_the_full_average_is_refused():
     rng = np.random.default_rng(5)
     per_pass = rng.normal(2.0e-3, 0.27e-3, 66)
     band = (1000.0, 6000.0)
-    halves = ((2.04e-3, 0.0), (1.89e-3, 0.0))  # (exit, entry) onsets: 2.04 and 1.89 ms
+    halves = (2.04e-3, 1.89e-3)  # the odd and even passes' intervals
     dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, "", 0.0)
     assert consensus and dt == pytest.approx(1.965e-3) and why == ""
     # 0.485 ms is 0.76 of a 0.64 ms beat: a lobe ambiguity

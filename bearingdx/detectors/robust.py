@@ -557,22 +557,22 @@ def split_half_entry(win: np.ndarray, base_mask: np.ndarray, tau: np.ndarray, ho
     return halves_peak_sigma(win, base_mask, how, sel, smooth_kernel)
 
 
-def split_half_events(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
-                      base_mask: np.ndarray, period: float, bandwidth: float, p: dict,
-                      rise: float, smooth_kernel: np.ndarray | None, lobe_span: float,
-                      window: tuple[float, float], first_lobe: bool = False
-                      ) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Exit and entry onsets (s, relative to the full record's exit at tau = 0) measured on
-    the averages of the odd and of the even passes separately, each with the full record's
-    rules: the exit onset in the timing band (windows ``win_t``, :func:`exit_onset` within
-    the full record's search ``window``, periods) and the entry as the first significant rise
-    of the entry band (windows ``win_e``, :func:`entry_onset`, on the beat-smoothed average,
-    timed on the unsmoothed one). ((exit, entry) of the odd passes, of the even ones); NaN
-    where an event is not found."""
+def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
+                  base_mask: np.ndarray, period: float, bandwidth: float, p: dict,
+                  rise: float, smooth_kernel: np.ndarray | None, lobe_span: float,
+                  window: tuple[float, float], first_lobe: bool = False
+                  ) -> tuple[float, float]:
+    """Entry-exit interval (s) measured on the averages of the odd and of the even passes
+    separately, each with the full record's rules: the exit onset in the timing band
+    (windows ``win_t``, :func:`exit_onset` within the full record's search ``window``,
+    periods) and the entry as the first significant rise of the entry band (windows
+    ``win_e``, :func:`entry_onset`, on the beat-smoothed average, timed on the unsmoothed
+    one). (odd passes' interval, even passes'); NaN for a half where either event is not
+    found."""
     out = []
     for sl in (slice(0, None, 2), slice(1, None, 2)):
         if win_e[sl].shape[0] < 2:
-            return (math.nan, math.nan), (math.nan, math.nan)
+            return math.nan, math.nan
         pw_t = power_profile(win_t[sl], base_mask, p["average"])
         got = exit_onset(pw_t, tau, base_mask, period, bandwidth, p["threshold"],
                          window=window, lobe_span=lobe_span, first_lobe=first_lobe)
@@ -580,28 +580,8 @@ def split_half_events(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
         tau_a, _ = _entry_rise(_smoothed(raw, smooth_kernel),
                                raw if smooth_kernel is not None else None, tau,
                                p["threshold"], rise, p["max_dt_fraction"] * period, lobe_span)
-        out.append((got[0] if got is not None else math.nan, tau_a))
+        out.append((got[0] if got is not None else math.nan) - tau_a)
     return out[0], out[1]
-
-
-def split_half_dt(win_e: np.ndarray, win_t: np.ndarray, tau: np.ndarray,
-                  base_mask: np.ndarray, period: float, bandwidth: float, p: dict,
-                  rise: float, smooth_kernel: np.ndarray | None, lobe_span: float,
-                  window: tuple[float, float], first_lobe: bool = False
-                  ) -> tuple[float, float]:
-    """Entry-exit interval (s) measured on the averages of the odd and of the even passes
-    separately (:func:`split_half_events`, same arguments). NaN for a half where either
-    event is not found."""
-    halves = split_half_events(win_e, win_t, tau, base_mask, period, bandwidth, p, rise,
-                               smooth_kernel, lobe_span, window, first_lobe)
-    return _half_intervals(halves)
-
-
-def _half_intervals(halves: tuple[tuple[float, float], tuple[float, float]]
-                    ) -> tuple[float, float]:
-    """Exit minus entry (s) of each half's (exit, entry) onsets (NaN propagates)."""
-    (x0, a0), (x1, a1) = halves
-    return x0 - a0, x1 - a1
 
 
 #: Fewest exit impulses a record that holds at least twice as many passes must show for its
@@ -1358,11 +1338,11 @@ def _own_stderr(per_pass: np.ndarray) -> float:
     return float(np.std(per_pass, ddof=1)) / math.sqrt(n_ok) if n_ok > 1 else 0.0
 
 
-def _halves_decision(dt: float, halves: tuple[tuple[float, float], tuple[float, float]],
-                     per_pass: np.ndarray, band_e: tuple[float, float], refused: str,
-                     beat: float) -> tuple[float, float | None, str, bool, str]:
-    """The interval after the split-half checks on the halves' (exit, entry) onsets
-    ``halves`` (:func:`split_half_events`): refused (:func:`halves_gate`, or for the reason
+def _halves_decision(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray,
+                     band_e: tuple[float, float], refused: str, beat: float
+                     ) -> tuple[float, float | None, str, bool, str]:
+    """The interval after the split-half checks on the odd- and even-pass intervals
+    ``half_dt`` (s, :func:`split_half_dt`): refused (:func:`halves_gate`, or for the reason
     ``refused`` found before the halves: too few passes or per-pass intervals,
     :func:`exit_lobe_conflict`), or replaced by the halves' consensus
     (:func:`halves_consensus`) - refused instead when that moves the interval by more than
@@ -1370,7 +1350,6 @@ def _halves_decision(dt: float, halves: tuple[tuple[float, float], tuple[float, 
     ``per_pass`` are the finite per-pass intervals (s). Returns (interval (s, NaN when
     refused), its standard error (s) or None, the refusal reason, whether the consensus was
     used, the warnings to show, '; '-joined, or '')."""
-    half_dt = _half_intervals(halves)
     exit_rejected = refused or halves_gate(dt, half_dt, per_pass)
     if exit_rejected:
         return math.nan, None, exit_rejected, False, exit_rejected
@@ -1506,8 +1485,7 @@ class RobustDetector(DetectorBase):
                                                   avgs.win_e[keep], grid, how, ker, T, band_e)
         t_entry = np.full(t_exit.size, np.nan)
         conf = np.zeros(t_exit.size)
-        half_ev = ((math.nan, math.nan), (math.nan, math.nan))
-        half_dt = _half_intervals(half_ev)
+        half_dt = (math.nan, math.nan)
         exit_rejected = ""
         dt_se: float | None = None
         consensus = mixture = False
@@ -1520,15 +1498,14 @@ class RobustDetector(DetectorBase):
             # 6. (3) the interval itself, entry and exit, on independent halves of the passes
             if timing is not None:
                 b = timing.band
-                half_ev = split_half_events(avgs.win_e[keep], timing.win[keep], grid.tau,
-                                            grid.base, T, b[1] - b[0], p, rise, ker, smooth,
-                                            (win_w[0] - tau_c / T, win_w[1] - tau_c / T),
-                                            moved_first)
-                half_dt = _half_intervals(half_ev)
+                half_dt = split_half_dt(avgs.win_e[keep], timing.win[keep], grid.tau,
+                                        grid.base, T, b[1] - b[0], p, rise, ker, smooth,
+                                        (win_w[0] - tau_c / T, win_w[1] - tau_c / T),
+                                        moved_first)
             d = t_exit - t_entry
             few = _sparse_reason(int(np.isfinite(d).sum()), expected, intervals=True)
             dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
-                dt_avg, half_ev, d[np.isfinite(d)], band_e, sparse or conflict or few,
+                dt_avg, half_dt, d[np.isfinite(d)], band_e, sparse or conflict or few,
                 smooth)
             if note:
                 warnings.append(note)
