@@ -29,6 +29,7 @@ import re
 import sys
 import time
 import warnings
+from collections import Counter
 
 import numpy as np
 
@@ -204,12 +205,9 @@ def pool(paths: list[str]) -> dict:
                                             and cal["max_abs_pct"] <= 10)
     z = np.array([abs(r["cal_mm"] - r["length_mm"]) / r["cal_unc_mm"] for r in rows
                   if r.get("cal_mm") and r.get("cal_unc_mm")])
-    reasons: dict[str, int] = {}
-    for r in rows:
-        if r.get("cal_err_pct") is None:
-            why = re.sub(r"\d[\d.]*", "#", r.get("not_sized_reason") or r.get("error")
-                         or "calibration")[:60]
-            reasons[why] = reasons.get(why, 0) + 1
+    reasons = Counter(re.sub(r"\d[\d.]*", "#", r.get("not_sized_reason") or r.get("error")
+                             or "calibration")[:60]
+                      for r in rows if r.get("cal_err_pct") is None)
     return {"geometric": summarise(rows, "geo_err_pct"),
             "calibrated": summarise(rows, "cal_err_pct"),
             "runs_in_target": f"{sum(per_run.values())} of {len(per_run)}",
@@ -222,7 +220,7 @@ def pool(paths: list[str]) -> dict:
                                                          "cal_err_pct")}
                                   for r in rows if r.get("cal_err_pct") is not None
                                   and abs(r["cal_err_pct"]) > 10],
-            "not_sized": dict(sorted(reasons.items(), key=lambda kv: -kv[1]))}
+            "not_sized": dict(reasons.most_common())}
 
 
 def scatter(rows: list[dict]) -> dict:
