@@ -24,7 +24,7 @@ Method
 5. Entry instant: the first significant rise of the averaged entry envelope before the exit,
    found on the (beat-smoothed) average and timed at its half height on the unsmoothed one;
    the step/impulse and split-half checks decide whether it is an entry at all, and an
-   entry closer to the exit than the entry band's resolution 1/B is refused
+   entry closer to the exit than the entry band resolves (1.5/B) is refused
    (:func:`entry_resolution_gate`). When the exit's largest lobe comes after a first lobe
    of the same burst that starts clearly after the entry, the exit onset is that first
    lobe's (:func:`first_lobe_of_burst`); so is it when another candidate timing band's
@@ -766,17 +766,25 @@ def entry_lobe_mixture(per_pass: np.ndarray, dt: float, band_e: tuple[float, flo
         "passes that timed it")
 
 
+#: Shortest entry-exit interval the entry band resolves, in units of its 1/B: a zero-phase
+#: band-limited envelope of width B smears the exit impact over ~1/B before it, and the
+#: entry is timed half a rise (~0.5/B) into its own rise, so closer than 1.5/B the entry's
+#: half-height sits on the exit's smear. (It was 1/B, the smear alone; docs/diagnosis.md,
+#: "Sixth round".)
+ENTRY_RESOLUTION = 1.5
+
+
 def entry_resolution_gate(dt: float, band_e: tuple[float, float]) -> str:
     """'' when an entry ``dt`` (s) before the exit can be told from the exit in the entry
-    band ``band_e`` (Hz): a zero-phase band-limited envelope of width B smears an impulse
-    over ~1 / B either side (its main lobe), so a rise closer than 1 / B before the exit can
-    be the exit impact's own smear in that band, not an entry."""
-    res = 1.0 / (band_e[1] - band_e[0])
+    band ``band_e`` (Hz): closer than ``ENTRY_RESOLUTION`` / B before the exit, the rise can
+    be the exit impact's own smear in that band, or an entry timed on it."""
+    res = ENTRY_RESOLUTION / (band_e[1] - band_e[0])
     if dt >= res:
         return ""
     return (f"the entry candidate {dt * 1e3:.3g} ms before the exits is closer than the entry "
-            f"band's resolution 1/B = {res * 1e3:.3g} ms ({band_e[0]:.0f}-{band_e[1]:.0f} Hz: "
-            "its envelope smears the exit impact over that much): the double impact is not "
+            f"band resolves, {ENTRY_RESOLUTION:g}/B = {res * 1e3:.3g} ms "
+            f"({band_e[0]:.0f}-{band_e[1]:.0f} Hz: its envelope smears the exit impact over "
+            "1/B, and the entry is timed half a rise into its own): the double impact is not "
             "resolved")
 
 
