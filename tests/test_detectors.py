@@ -97,6 +97,25 @@ def test_robust_auto_band():
     assert det.dt_best == pytest.approx(dt, rel=0.05)
 
 
+def test_kurtosis_band_search_matches_full_rate_kurtosis():
+    """The band search decimates each band; its kurtosis must equal the one of the full-rate
+    band signal (brute force: masked FFT, inverse at the record's own rate)."""
+    from bearingdx.detectors._dsp import _split_bands, kurtosis_band
+
+    fs, n = 20000, 30011  # a prime length: no fast-length padding anywhere
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal(n)
+    x[::157] += 12.0 * rng.standard_normal(x[::157].size)  # impulses, to spread the kurtoses
+    X = np.fft.fft(x)
+    f = np.fft.fftfreq(n, 1 / fs)
+    brute = {}
+    for lo, hi in _split_bands(fs / 2, 500.0, 3):
+        e = np.abs(np.fft.ifft(np.where((f >= lo) & (f <= hi), 2 * X, 0))) ** 2
+        brute[(lo, hi)] = np.mean(e**2) / np.mean(e) ** 2 - 2.0
+    assert len(set(np.round(list(brute.values()), 3))) > 10  # the bands really differ
+    assert kurtosis_band(x, fs, 500.0, 3) == max(brute, key=brute.get)
+
+
 def test_robust_single_impact_is_not_a_double_impact():
     fs, rpm = 48000, 1000
     ctx = _ctx(rpm, fs)

@@ -10,6 +10,8 @@ import numpy as np
 from scipy import fft as sfft
 from scipy import signal as ss
 
+from ..envelope import band_analytic
+
 
 def analytic_band(x: np.ndarray, fs: float, low: float, high: float,
                   taper: float = 0.15) -> np.ndarray:
@@ -109,15 +111,14 @@ def kurtosis_band(x: np.ndarray, fs: float, min_freq: float, levels: int = 4
     nyq = fs / 2
     best, best_k = (max(min_freq, 0.25 * fs), 0.45 * fs), -np.inf
     # decimate the search for long records: kurtosis of an envelope is stable on a subset
-    n = min(x.size, 1 << 18)
-    seg = x[:n]
-    spec = sfft.fft(seg, sfft.next_fast_len(n))
-    nfft = spec.size
-    f = sfft.fftfreq(nfft, 1.0 / fs)
+    seg = x[:min(x.size, 1 << 18)]
+    spec = sfft.rfft(seg)
     for lo, hi in _split_bands(nyq, min_freq, levels):
-        mask = (f >= lo) & (f <= hi)
-        a = sfft.ifft(np.where(mask, 2 * spec, 0), nfft)[:n]
-        e = np.abs(a) ** 2
+        # The decimated band signal gives the full-rate moments exactly: |z|^2 and |z|^4 are
+        # trigonometric polynomials of degree < 2 nb, and band_analytic samples them at
+        # >= 2 nb points per record, so their sample means are their constant terms.
+        z, _ = band_analytic(seg, fs, (lo, hi), spectrum=spec)
+        e = z.real**2 + z.imag**2
         m = e.mean()
         if m <= 0:
             continue
