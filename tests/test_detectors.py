@@ -450,9 +450,13 @@ def test_first_lobe_of_burst_walks_back_over_separate_lobes_only():
     assert first_lobe_of_burst(bump(1.9, 0.8, 0.08) + bump(2.0, 1.0, 0.08), main, 500) == main
 
 
-def test_robust_times_the_first_lobe_when_a_later_lobe_is_larger():
-    # the exit resonance rings again 0.4 ms after the impact, 1.6 x stronger (e.g. a mode that
-    # rings up): the impact is the first lobe, so dt is the true interval, not dt + 0.4 ms
+def test_robust_takes_the_first_lobe_but_a_second_larger_excitation_is_not_sized():
+    # the exit resonance is excited again 0.4 ms after the impact, 1.6 x stronger. On the
+    # signal's envelope the first lobe is taken as the impact (not dt + 0.4 ms). But the
+    # later lobe is a new excitation, not a mode ringing up (the linear-prediction residual
+    # shows it as a second, larger innovation), and two excitations after the entry are the
+    # trailing-edge kink and the impact as well as the impact and a rebound: which one is
+    # the re-contact the record cannot tell, so it is not sized
     fs, rpm, dt, lag = 48000, 1200, 1.5e-3, 0.4e-3
     ctx = _ctx(rpm, fs)
     T = ctx.fault_period
@@ -462,17 +466,26 @@ def test_robust_times_the_first_lobe_when_a_later_lobe_is_larger():
     x = a.signal + b.signal
     x = x + np.random.default_rng(5).normal(0.0, 0.05 * np.std(x), x.size)
     hits = get_detector("robust").detect(x, fs, ctx)
-    assert hits.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
     assert any("first lobe" in w for w in hits.warnings)
+    assert math.isnan(hits.dt_best)
+    assert "linear-prediction residual" in hits.extra["exit_rejected_reason"]
+    assert "residual rises later" in hits.extra["exit_rejected_reason"]
+    # the same record without the second excitation is sized, and the residual agrees
+    one = get_detector("robust").detect(a.signal + np.random.default_rng(5).normal(
+        0.0, 0.05 * np.std(a.signal), a.signal.size), fs, ctx)
+    assert one.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
+    assert not one.extra["exit_rejected_reason"]
 
 
 def test_exit_timed_on_a_later_lobe_is_retimed_from_an_earlier_band_onset():
     # the exit impulse rings a 4.5 kHz mode (slowly decaying: no deep dip follows its first
-    # lobe) and, 0.5 ms later, a larger 22 kHz burst (modes ringing up after the impact).
-    # The widest candidate band (3-24.3 kHz) is the best resolved but its largest lobe is
-    # the late burst; the 3-12 kHz band, which the burst does not reach, starts at the
-    # impact. An impact starts its response in every band at once, so the earlier onset
-    # wins: the interval is the true 1.5 ms (before: ~2.0 ms)
+    # lobe) and, 0.5 ms later, a larger 22 kHz burst. The widest candidate band (3-24.3 kHz)
+    # is the best resolved but its largest lobe is the late burst; the 3-12 kHz band, which
+    # the burst does not reach, starts at the impact. An impact starts its response in
+    # every band at once, so the earlier onset is taken (the interval 1.5 ms, not ~2.0 ms).
+    # The late burst is a second excitation, though (its own innovation in the
+    # linear-prediction residual), so which one is the re-contact stays open and the
+    # interval is not measured
     from bearingdx.detectors.synthetic import _kernel
 
     fs, rpm, dt = 51200.0, 1200, 1.5e-3
@@ -487,10 +500,11 @@ def test_exit_timed_on_a_later_lobe_is_retimed_from_an_earlier_band_onset():
         x[i0:i0 + m] += 3.0 * _kernel(t[i0:i0 + m] - (tc + 0.5e-3), 22000.0, 0.03, "impulse")
     hits = get_detector("robust", exit_band=(3000.0, 6000.0)).detect(x, fs, ctx)
     assert hits.parameters["exit_timing_band"][1] > 22000.0
-    assert hits.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
     assert any("another candidate band" in w for w in hits.warnings)
     h0, h1 = hits.extra["split_half_dt_s"]  # the halves are timed in the same window
     assert h0 == pytest.approx(dt, abs=_tol(dt, fs)) and h1 == pytest.approx(dt, abs=_tol(dt, fs))
+    assert math.isnan(hits.dt_best)
+    assert "linear-prediction residual" in hits.extra["exit_rejected_reason"]
     # without the late burst nothing moves
     clean = get_detector("robust", exit_band=(3000.0, 6000.0)).detect(rec.signal, fs, ctx)
     assert clean.dt_best == pytest.approx(dt, abs=_tol(dt, fs))
@@ -705,6 +719,35 @@ def test_model_record_whose_bands_time_different_exit_lobes_is_not_sized():
     assert "the exit onset is ambiguous" in hits.extra["exit_rejected_reason"]
     assert math.isnan(hits.dt_best)
     assert not size_detections(hits, bearing=BEARING, fs=fs, rpm=rpm).resolvable
+
+
+def test_model_record_whose_impact_the_entry_ringing_masks_is_not_sized():
+    # a model record (1.99 mm, 1588 rpm, 25.6 kHz, 1.25 mm deep, speed drifting by -0.5 %):
+    # the entry leaves the 1.2 kHz shaft mode ringing and, at this interval, its phase
+    # cancels the start of the re-contact's response, so at 4.2 dB the signal's envelope
+    # rises one lobe (~0.44 ms) late and the interval read +54 % (1.68 ms against the true
+    # 1.09 ms); its linear-prediction residual, where the free ringing is predicted away,
+    # rises at the re-contact. At 15 dB the first lobe stands clear: both agree, it is sized
+    import warnings
+
+    from bearingdx.defects import OuterRaceSpall
+    from bearingdx.simulate import OperatingPoint, simulate
+
+    rpm, fs, depth = 1588.0, 25600.0, 1.25e-3
+    op = OperatingPoint(rpm, 500.0, slip=0.013, rpm_profile=((0.0, 1.0), (rpm, rpm * 0.995)))
+    ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
+    for snr in (4.2, 15.0):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sim = simulate(BEARING, op, OuterRaceSpall(1.99e-3, depth), fs=fs, duration=1.0,
+                           seed=3, snr_db=snr)
+        hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
+        if snr < 10:
+            assert math.isnan(hits.dt_best)
+            assert "residual rises earlier" in hits.extra["exit_rejected_reason"]
+        else:
+            assert not hits.extra["exit_rejected_reason"]
+            assert hits.dt_best == pytest.approx(sim.events.impulse_interval, rel=0.06)
 
 
 def test_few_per_pass_intervals_leave_the_interval_unmeasured():

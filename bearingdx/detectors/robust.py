@@ -61,6 +61,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import ParameterError
+from ..preprocess import ar_residual
 from ._dsp import (
     analytic_band,
     find_exit_peaks,
@@ -1276,6 +1277,58 @@ def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
     return None
 
 
+#: Significance (combined standard errors) beyond which the exit onsets timed on the signal
+#: and on its linear-prediction residual disagree (3 sigma, as ``HALVES_Z``).
+RESIDUAL_Z = 3.0
+
+
+def _residual_conflict(x: np.ndarray, fs: float, timing: _ExitTiming | None,
+                       t_exit: np.ndarray, grid: _Grid, keep: np.ndarray, period: float,
+                       threshold: float, how: str) -> str:
+    """Why the exit onset at ``t_exit`` (s) is not confirmed by the linear-prediction
+    residual of the record ``x`` (:func:`bearingdx.preprocess.ar_residual`, its order by
+    the residual's kurtosis): its onset there, in the same timing band and within
+    ``EXIT_WINDOW``, lies beyond ``RESIDUAL_Z`` combined standard errors of the current
+    one; '' when they agree or the residual shows no onset.
+
+    The entry leaves the modes ringing (a lightly damped one for longer than the interval),
+    and the re-contact excites them again: the two responses add with the phase the
+    interval gives them, so the envelope can first *fall* at the impact (destructive
+    interference) and rise only a lobe later, or show the trailing-edge kink as the larger
+    rise. That depends on the interval modulo the mode's period, not on the noise, so every
+    pass and both halves share it and no average-based check sees it. The residual of a
+    linear predictor fitted to the record removes what the past predicts - the free
+    ringing of the modes already excited - and keeps the innovations, the new excitations:
+    its envelope rises at the impact whatever the phase of the ringing. It does not beat
+    (the beats are the ringing), so its onset is searched without the lobe rules. Its own
+    onset is not taken instead: the entry, its checks and the halves are timed against the
+    signal's exit, and on the model records moving the exit to the residual's let as many
+    wrong intervals through as it mended (docs/diagnosis.md, "Seventh round")."""
+    if timing is None:
+        return ""
+    b = timing.band
+    # the order is chosen (by kurtosis) on the first 2^16 samples: a long record would pay
+    # five full-length filters for the same choice
+    x_res, info = ar_residual(x[:1 << 16])
+    if x.size > 1 << 16:
+        x_res, info = ar_residual(x, info["order"])
+    win = _band_windows(x_res, fs, b, t_exit, grid.tau)
+    got = exit_onset(_kept_profile(win, keep, grid, how), grid.tau, grid.base, period,
+                     b[1] - b[0], threshold)
+    if got is None:
+        return ""
+    shift, unc = got
+    se = math.hypot(unc, timing.unc if math.isfinite(timing.unc) else 0.0)
+    if not abs(shift) > RESIDUAL_Z * se:
+        return ""
+    return (f"the exit onset timed on the signal and on its linear-prediction residual "
+            f"(AR order {info['order']}, {b[0]:.0f}-{b[1]:.0f} Hz) differ by "
+            f"{abs(shift) * 1e3:.3g} ms ({abs(shift) / se:.0f} standard errors; the residual "
+            f"rises {'earlier' if shift < 0 else 'later'}): the ringing left by the entry "
+            "interferes with the impact's response, or the trailing-edge kink was timed, "
+            "so the interval is not measured; the double impact is not resolved")
+
+
 def _entry_checks(dt: float, strength: float, tau_a: float, rise: float, imp: _ImpulseBand,
                   win_e: np.ndarray, grid: _Grid, how: str, kernel: np.ndarray | None,
                   period: float, band_e: tuple[float, float]
@@ -1512,9 +1565,10 @@ class RobustDetector(DetectorBase):
                                         moved_first)
             d = t_exit - t_entry
             few = _sparse_reason(int(np.isfinite(d).sum()), expected, intervals=True)
+            refused = sparse or conflict or few or _residual_conflict(
+                x, fs, timing, t_exit, grid, keep, T, thr, how)
             dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
-                dt_avg, half_dt, d[np.isfinite(d)], band_e, sparse or conflict or few,
-                smooth)
+                dt_avg, half_dt, d[np.isfinite(d)], band_e, refused, smooth)
             if note:
                 warnings.append(note)
             if exit_rejected:
