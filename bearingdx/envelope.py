@@ -215,13 +215,15 @@ def envelope_spectrum(
     keep_envelope : bool
         Store the envelope time signal in the result.
     spectrum : ndarray, optional
-        ``scipy.fft.rfft(x)`` when already computed (many bands of one record).
+        ``scipy.fft.rfft(x)`` when already computed (many bands of one record); ``x`` is
+        then validated by the caller, once (a band search would re-check every sample for
+        every band).
 
     Returns
     -------
     EnvelopeSpectrum
     """
-    x = _as_1d(x)
+    x = _as_1d(x) if spectrum is None else np.asarray(x)
     lo, hi = check_band(band, fs)
     z, fs_z = band_analytic(x, fs, (lo, hi), spectrum=spectrum)
     e = (z.real**2 + z.imag**2) if squared else np.abs(z)

@@ -38,7 +38,11 @@ Method
    interval unmeasured (:func:`halves_gate`, ``extra["exit_rejected_reason"]``). When the
    halves agree and the full average lies beyond 3 standard errors and 10 % from their
    mean, the full average locked on another lobe and the halves' mean is the interval
-   (:func:`halves_consensus`, ``extra["halves_consensus"]``, a warning).
+   (:func:`halves_consensus`, ``extra["halves_consensus"]``, a warning). Nor is it measured
+   when the exit onset timed on the record's linear-prediction residual, where the ringing
+   left by the entry is predicted away, lies clearly (3 sigma) off the signal's: that
+   ringing interferes with the impact's response, or the trailing-edge kink was timed
+   (:func:`_residual_conflict`).
 7. When the per-pass intervals form two tight groups further apart than the entry band
    resolves (the passes timed two lobes of the entry's response) and the average sits on
    the shorter one, the interval is the longer group's: the entry is the first lobe
