@@ -156,7 +156,7 @@ def _teeth(
     keep = (lo >= 1) & (hi <= nR - 2)
     # running count of excluded bins (callers may pass it precomputed, length nR + 1)
     cum = excluded if excluded.size == nR + 1 else _excluded_cum(excluded)
-    a, b = np.clip(lo - 1, 0, nR), np.clip(hi + 2, 0, nR)
+    a, b = _clip_index(lo - 1, nR), _clip_index(hi + 2, nR)
     keep &= cum[b] - cum[a] == 0
     kept = np.flatnonzero(keep)
     if kept.size == 0:
@@ -457,8 +457,8 @@ def _looseness_combs(
         k = i0 + np.argmax(vals, axis=1)
         d = np.arange(_RING[0], _RING[1] + 1)
         use = d[None, :] <= r_out[:, None]  # ring offsets 3..ring_out on each side
-        lo_v = P[np.clip(k[:, None] - d[None, :], 0, nP - 1)]
-        hi_v = P[np.clip(k[:, None] + d[None, :], 0, nP - 1)]
+        lo_v = P[_clip_index(k[:, None] - d[None, :], nP - 1)]
+        hi_v = P[_clip_index(k[:, None] + d[None, :], nP - 1)]
         n_ring = 2 * use.sum(axis=1)
         ring = np.where(use, lo_v + hi_v, 0.0).sum(axis=1) / n_ring
         n_eff = n_ring / max(enbw, 1.0)
@@ -540,12 +540,18 @@ class FaultIdentification:
     looseness: list[dict[str, Any]] = field(default_factory=list)
 
 
+def _clip_index(i: np.ndarray, top: int) -> np.ndarray:
+    """Integer indices ``i`` clipped to ``[0, top]``: ``np.clip``'s result without its
+    per-call overhead, which the fault search pays thousands of times per record."""
+    return np.minimum(np.maximum(i, 0), top)
+
+
 def _ratio_at(P: np.ndarray, idx: np.ndarray, floor: float) -> np.ndarray:
     """max(P[idx-1..idx+1]) / floor, vectorised over idx (clipped to the array)."""
     n = P.size
     best = np.zeros(idx.shape)
     for d in (-1, 0, 1):
-        j = np.clip(idx + d, 0, n - 1)
+        j = _clip_index(idx + d, n - 1)
         best = np.maximum(best, P[j])
     return best / floor
 
@@ -912,7 +918,7 @@ def identify_fault(
         for d in range(-2, 3):
             j = ci + d
             ok = (j >= 0) & (j < nR)
-            lid = np.where(ok, lab[np.clip(j, 0, nR - 1)], 0)
+            lid = np.where(ok, lab[_clip_index(j, nR - 1)], 0)
             ok &= lid > 0
             s_.append(np.maximum(run_lo[lid[ok]], np.maximum(ci[ok] - cap[ok], 0)))
             e_.append(np.minimum(run_hi[lid[ok]], np.minimum(ci[ok] + cap[ok], nR - 1)))

@@ -24,15 +24,15 @@ def analytic_band(x: np.ndarray, fs: float, low: float, high: float,
     """
     n = x.size
     nfft = sfft.next_fast_len(n)
-    spec = sfft.fft(x, nfft)
-    f = sfft.fftfreq(nfft, 1.0 / fs)
+    # only the non-negative frequencies are kept (the Nyquist bin of an even length counts
+    # as negative), so the real-input transform holds everything needed
+    npos = (nfft + 1) // 2
+    spec = sfft.rfft(x, nfft)[:npos]
+    fp = sfft.rfftfreq(nfft, 1.0 / fs)[:npos]
     low = max(0.0, float(low))
     high = min(float(high), fs / 2)
     width = max(high - low, 1e-9)
     edge = max(taper * width, 2.0 * fs / nfft)
-    w = np.zeros(nfft)
-    pos = f >= 0
-    fp = f[pos]
     gain = np.ones_like(fp)
     lo_ramp = (fp >= low - edge) & (fp < low + edge)
     hi_ramp = (fp > high - edge) & (fp <= high + edge)
@@ -41,9 +41,11 @@ def analytic_band(x: np.ndarray, fs: float, low: float, high: float,
     gain[lo_ramp] = 0.5 * (1 + np.sin(0.5 * np.pi * (fp[lo_ramp] - low) / edge))
     gain[hi_ramp] = np.minimum(gain[hi_ramp],
                                0.5 * (1 - np.sin(0.5 * np.pi * (fp[hi_ramp] - high) / edge)))
-    w[pos] = 2.0 * gain
+    w = 2.0 * gain
     w[0] = gain[0]
-    return sfft.ifft(spec * w, nfft)[:n]
+    y = np.zeros(nfft, dtype=np.complex128)
+    y[:npos] = spec * w
+    return sfft.ifft(y)[:n]
 
 
 def envelope(x: np.ndarray, fs: float, band: tuple[float, float]) -> np.ndarray:

@@ -63,6 +63,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 
 from ..errors import ParameterError
 from ..preprocess import ar_residual
@@ -363,11 +364,25 @@ def aligned_windows(env: np.ndarray, fs: float, t_ref: np.ndarray, tau: np.ndarr
                         & np.isfinite(t_ref))
     if ok.size == 0:
         return np.empty((0, tau.size)), ok
-    pos = (t_ref[ok, None] + tau[None, :]) * fs
-    i0 = np.floor(pos).astype(np.int64)
-    frac = pos - i0
-    win = env[i0] * (1 - frac) + env[np.minimum(i0 + 1, n - 1)] * frac
-    return win, ok
+    return _interp_rows(np.ascontiguousarray(env, dtype=np.float64),
+                        np.ascontiguousarray(t_ref[ok], dtype=np.float64),
+                        np.ascontiguousarray(tau, dtype=np.float64), float(fs)), ok
+
+
+@njit(cache=True, nogil=True)
+def _interp_rows(env: np.ndarray, t0: np.ndarray, tau: np.ndarray, fs: float) -> np.ndarray:
+    """``env`` linearly interpolated at ``(t0[i] + tau[j]) * fs`` samples, one row per t0
+    (the windows of every pass are the detector's largest array: a compiled loop makes
+    no temporaries)."""
+    n = env.size
+    out = np.empty((t0.size, tau.size))
+    for i in range(t0.size):
+        for j in range(tau.size):
+            pos = (t0[i] + tau[j]) * fs
+            k = int(np.floor(pos))
+            frac = pos - k
+            out[i, j] = env[k] * (1 - frac) + env[min(k + 1, n - 1)] * frac
+    return out
 
 
 def entry_onset(pw: np.ndarray, tau: np.ndarray, threshold: float, rise: float,
