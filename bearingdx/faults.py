@@ -131,6 +131,12 @@ def _json_safe(obj: Any) -> Any:
     return obj
 
 
+def _clip_index(i: np.ndarray, top: int) -> np.ndarray:
+    """Integer indices ``i`` clipped to ``[0, top]``: ``np.clip``'s result without its
+    per-call overhead, which the fault search pays thousands of times per record."""
+    return np.minimum(np.maximum(i, 0), top)
+
+
 def _excluded_cum(excluded: np.ndarray) -> np.ndarray:
     """Running count of excluded bins, ``cum[b] - cum[a]`` = excluded bins in ``[a, b)``."""
     out = np.zeros(excluded.size + 1, dtype=np.int64)
@@ -538,12 +544,6 @@ class FaultIdentification:
     combs: dict[str, Any] = field(default_factory=dict)
     subharmonics: list[dict[str, Any]] = field(default_factory=list)
     looseness: list[dict[str, Any]] = field(default_factory=list)
-
-
-def _clip_index(i: np.ndarray, top: int) -> np.ndarray:
-    """Integer indices ``i`` clipped to ``[0, top]``: ``np.clip``'s result without its
-    per-call overhead, which the fault search pays thousands of times per record."""
-    return np.minimum(np.maximum(i, 0), top)
 
 
 def _ratio_at(P: np.ndarray, idx: np.ndarray, floor: float) -> np.ndarray:

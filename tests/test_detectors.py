@@ -97,6 +97,22 @@ def test_robust_auto_band():
     assert det.dt_best == pytest.approx(dt, rel=0.05)
 
 
+def test_aligned_windows_interpolate_the_envelope_linearly():
+    from bearingdx.detectors.robust import aligned_windows
+
+    fs = 1000.0
+    rng = np.random.default_rng(2)
+    env = rng.random(5000)
+    t_ref = np.array([0.004, 1.2345, 2.5, np.nan, 4.9985, 3.00001])
+    tau = np.arange(-0.003, 0.002, 1 / (4 * fs))
+    win, ok = aligned_windows(env, fs, t_ref, tau)
+    # the NaN pass and the one whose window runs off the record's end are left out
+    assert list(ok) == [0, 1, 2, 5]
+    for row, i in zip(win, ok, strict=True):
+        ref = np.interp((t_ref[i] + tau) * fs, np.arange(env.size), env)
+        assert np.allclose(row, ref, rtol=0, atol=1e-12)
+
+
 def test_kurtosis_band_search_matches_full_rate_kurtosis():
     """The band search decimates each band; its kurtosis must equal the one of the full-rate
     band signal (brute force: masked FFT, inverse at the record's own rate)."""
