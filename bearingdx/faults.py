@@ -1352,20 +1352,33 @@ def diagnose(
                         lt, f"in band {b[0]:.0f}-{b[1]:.0f} Hz (p = {lt['p_value']:.1e}, "
                             f"pooled over {len(cands)} bands)"))
         known_sub = {q: why for q, (_, why) in sorted(record_subs.items())}
+        def key_of(idb: FaultIdentification) -> tuple[bool, float]:
+            return (idb.fault != "none", idb.scores.get(_KEY[idb.fault], 0.0)
+                    if idb.fault != "none" else -idb.confidence)
+
+        # The record's combs and sub-harmonics only take evidence away (a line on them must
+        # clear a higher bar, eligibility and every score can only fall), so no band's key
+        # rises on the second pass: visiting the bands by falling first-pass key, the search
+        # stops at the first band that can no longer reach the best (the earliest band wins
+        # ties, as in band order).
+        recheck = bool(known_list or known_sub) and comb_test
         best = None
-        for k, (b, es_b, id_b) in enumerate(first):
-            if (known_list or known_sub) and comb_test and id_b.fault != "none":
+        for n_done, k in enumerate(sorted(range(len(first)), key=lambda i: key_of(first[i][2]),
+                                          reverse=True)):
+            b, es_b, id_b = first[k]
+            if best is not None and key_of(id_b) < best[0]:
+                break
+            if recheck and id_b.fault != "none":
                 check_cancel(cancel)
-                report(progress, 0.85 + 0.05 * k / len(first), "combs")
+                report(progress, 0.85 + 0.05 * n_done / len(first), "combs")
                 id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics,
                                       pfa=pfa_band, known_combs=known_list,
                                       known_subharmonics=known_sub, **comb_opts)
-            key = (id_b.fault != "none", id_b.scores.get(_KEY[id_b.fault], 0.0)
-                   if id_b.fault != "none" else -id_b.confidence)
-            if best is None or key > best[0]:
-                best = (key, b, es_b, id_b)
+            key = key_of(id_b)
+            if best is None or key > best[0] or (key == best[0] and k < best[1]):
+                best = (key, k, b, es_b, id_b)
         assert best is not None
-        _, band_hz, es, ident = best
+        _, _, band_hz, es, ident = best
         if ident.fault == "none":  # the smallest p-value of n_bands tests, Bonferroni-corrected
             ident = dataclasses.replace(
                 ident, confidence=min(1.0, ident.confidence * len(cands)))
