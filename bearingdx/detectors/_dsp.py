@@ -112,7 +112,7 @@ def kurtosis_band(x: np.ndarray, fs: float, min_freq: float, levels: int = 4
     """
     nyq = fs / 2
     best, best_k = (max(min_freq, 0.25 * fs), 0.45 * fs), -np.inf
-    # decimate the search for long records: kurtosis of an envelope is stable on a subset
+    # a long record is searched on its first 2^18 samples: the kurtosis is stable on them
     seg = x[:min(x.size, 1 << 18)]
     spec = sfft.rfft(seg)
     for lo, hi in _split_bands(nyq, min_freq, levels):
