@@ -24,6 +24,7 @@ from typing import Any, Literal
 import numpy as np
 import scipy.fft as sfft
 import scipy.signal as ssig
+from numba import njit
 
 from .errors import ParameterError
 from .kinematics import FaultBand
@@ -31,7 +32,7 @@ from .kinematics import FaultBand
 __all__ = [
     "EnvelopeSpectrum", "BandMetric", "band_analytic", "envelope_spectrum", "fault_band_metrics",
     "squared_envelope_spectrum", "envspectrum_matlab", "band_metrics", "check_band",
-    "amplitude_spectrum",
+    "amplitude_spectrum", "envelope_spectra",
 ]
 
 
@@ -107,6 +108,40 @@ def check_band(band: Sequence[float] | None, fs: float) -> tuple[float, float]:
     return lo, min(hi, fs / 2.0)
 
 
+def _band_rows(
+    X: np.ndarray, n: int, fs: float, bands: Sequence[tuple[float, float]], oversample: float,
+) -> list[tuple[int, int, int]]:
+    """``(k_lo, k_hi, m)`` of each band: its first and last bin of the rfft ``X`` of ``n``
+    samples and the length of its base-band inverse FFT."""
+    df = fs / n
+    rows = []
+    for lo, hi in bands:
+        k_lo = max(int(np.ceil(lo / df - 1e-9)), 1)  # DC never belongs to a band envelope
+        k_hi = min(int(np.floor(hi / df + 1e-9)), X.size - 1)
+        if k_hi < k_lo:
+            raise ParameterError(
+                f"band ({lo:g}, {hi:g}) Hz holds no frequency bin at resolution {df:.3g} Hz; "
+                "widen it"
+            )
+        nb = k_hi - k_lo + 1
+        rows.append((k_lo, k_hi, sfft.next_fast_len(max(int(np.ceil(oversample * nb)), 2))))
+    return rows
+
+
+def _band_analytic_rows(
+    X: np.ndarray, n: int, rows: Sequence[tuple[int, int, int]], workers: int | None,
+) -> np.ndarray:
+    """Base-band analytic signals of bands sharing one inverse-FFT length, one per row."""
+    m = rows[0][2]
+    Y = np.zeros((len(rows), m), dtype=np.complex128)
+    for r, (k_lo, k_hi, _) in enumerate(rows):
+        nb = k_hi - k_lo + 1
+        Y[r, :nb] = 2.0 * X[k_lo:k_hi + 1]
+        if k_hi == n // 2 and n % 2 == 0:  # the Nyquist bin is real and must not be doubled
+            Y[r, nb - 1] *= 0.5
+    return sfft.ifft(Y, axis=-1, workers=workers) * (m / n)
+
+
 def band_analytic(
     x: np.ndarray, fs: float, band: Sequence[float] | None = None, *, oversample: float = 2.0,
     spectrum: np.ndarray | None = None,
@@ -137,23 +172,9 @@ def band_analytic(
     """
     x = np.asarray(x, dtype=np.float64)
     n = x.size
-    lo, hi = check_band(band, fs)
     X = sfft.rfft(x) if spectrum is None else spectrum
-    df = fs / n
-    k_lo = max(int(np.ceil(lo / df - 1e-9)), 1)  # DC never belongs to a band envelope
-    k_hi = min(int(np.floor(hi / df + 1e-9)), X.size - 1)
-    if k_hi < k_lo:
-        raise ParameterError(
-            f"band ({lo:g}, {hi:g}) Hz holds no frequency bin at resolution {df:.3g} Hz; widen it"
-        )
-    nb = k_hi - k_lo + 1
-    m = sfft.next_fast_len(max(int(np.ceil(oversample * nb)), 2))
-    y = np.zeros(m, dtype=np.complex128)
-    y[:nb] = 2.0 * X[k_lo:k_hi + 1]
-    if k_hi == n // 2 and n % 2 == 0:  # the Nyquist bin is real and must not be doubled
-        y[nb - 1] *= 0.5
-    z = sfft.ifft(y) * (m / n)
-    return z, fs * m / n
+    rows = _band_rows(X, n, fs, [check_band(band, fs)], oversample)
+    return _band_analytic_rows(X, n, rows, None)[0], fs * rows[0][2] / n
 
 
 @functools.lru_cache(maxsize=64)
@@ -166,15 +187,17 @@ def _hann(n: int) -> np.ndarray:
 
 def amplitude_spectrum(
     e: np.ndarray, fs: float, *, window: Literal["hann"] | None = "hann",
+    workers: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """One-sided, window-corrected amplitude spectrum of a real signal after removing its mean.
 
-    Returns ``(freq_hz, amplitude, enbw_bins)``; a component ``a cos(2 pi f t)`` on a bin shows
-    as ``a``.
+    ``e`` may hold several signals of one length, one per row (the spectra are then rows too;
+    ``workers`` threads share their FFTs). Returns ``(freq_hz, amplitude, enbw_bins)``; a
+    component ``a cos(2 pi f t)`` on a bin shows as ``a``.
     """
     e = np.asarray(e, dtype=np.float64)
-    n = e.size
-    e = e - e.mean()
+    n = e.shape[-1]
+    e = e - e.mean(axis=-1, keepdims=True)
     if window == "hann":
         w = _hann(n)
     elif window is None:
@@ -182,12 +205,12 @@ def amplitude_spectrum(
     else:
         raise ParameterError(f"window must be 'hann' or None, got {window!r}")
     s = w.sum()
-    amp = np.abs(sfft.rfft(e * w)) / s
-    amp[1:] *= 2.0
+    amp = np.abs(sfft.rfft(e * w, axis=-1, workers=workers)) / s
+    amp[..., 1:] *= 2.0
     if n % 2 == 0:
-        amp[-1] *= 0.5
+        amp[..., -1] *= 0.5
     enbw = n * float(np.sum(w * w)) / s**2
-    return np.arange(amp.size) * fs / n, amp, enbw
+    return np.arange(amp.shape[-1]) * fs / n, amp, enbw
 
 
 def envelope_spectrum(
@@ -223,19 +246,52 @@ def envelope_spectrum(
     -------
     EnvelopeSpectrum
     """
+    return envelope_spectra(x, fs, [band], squared=squared, max_freq=[max_freq], window=window,
+                            keep_envelope=keep_envelope, spectrum=spectrum, workers=None)[0]
+
+
+def envelope_spectra(
+    x: Any, fs: float, bands: Sequence[Sequence[float] | None], *,
+    squared: bool = True, max_freq: Sequence[float | None] | None = None,
+    window: Literal["hann"] | None = "hann", keep_envelope: bool = False,
+    spectrum: np.ndarray | None = None, workers: int | None = -1,
+) -> list[EnvelopeSpectrum]:
+    """:func:`envelope_spectrum` of one record in many bands (a band search).
+
+    The record is transformed once; the bands whose base-band signals have one length share
+    their inverse and envelope FFTs (``workers`` threads, all cores by default). Each result
+    equals :func:`envelope_spectrum`'s for its band exactly. ``max_freq`` gives one highest
+    cyclic frequency per band (Hz; None: the band width).
+    """
     x = _as_1d(x) if spectrum is None else np.asarray(x)
-    lo, hi = check_band(band, fs)
-    z, fs_z = band_analytic(x, fs, (lo, hi), spectrum=spectrum)
-    e = (z.real**2 + z.imag**2) if squared else np.abs(z)
-    f, a, enbw = amplitude_spectrum(e, fs_z, window=window)
-    f_top = hi - lo if max_freq is None else min(float(max_freq), fs_z / 2)
-    keep = f <= f_top + 1e-12
-    return EnvelopeSpectrum(
-        f[keep], a[keep], (lo, hi), "squared" if squared else "plain", "hilbert-band", fs_z,
-        enbw, e if keep_envelope else None,
-        {"band_hz": [lo, hi], "squared": squared, "window": window,
-         "max_freq_hz": float(f[keep][-1]), "route": "one-sided band FFT, alias-free decimation"},
-    )
+    n = x.size
+    X = sfft.rfft(x) if spectrum is None else spectrum
+    lims = [check_band(b, fs) for b in bands]
+    tops = [None] * len(lims) if max_freq is None else list(max_freq)
+    if len(tops) != len(lims):
+        raise ParameterError(f"{len(tops)} max_freq values for {len(lims)} bands")
+    rows = _band_rows(X, n, fs, lims, 2.0)
+    by_length: dict[int, list[int]] = {}
+    for i, (_, _, m) in enumerate(rows):
+        by_length.setdefault(m, []).append(i)
+    out: list[EnvelopeSpectrum | None] = [None] * len(lims)
+    for m, idx in by_length.items():
+        Z = _band_analytic_rows(X, n, [rows[i] for i in idx], workers)
+        E = (Z.real**2 + Z.imag**2) if squared else np.abs(Z)
+        fs_z = fs * m / n
+        f, A, enbw = amplitude_spectrum(E, fs_z, window=window, workers=workers)
+        for r, i in enumerate(idx):
+            lo, hi = lims[i]
+            f_top = hi - lo if tops[i] is None else min(float(tops[i]), fs_z / 2)
+            keep = f <= f_top + 1e-12
+            out[i] = EnvelopeSpectrum(
+                f[keep], A[r][keep], (lo, hi), "squared" if squared else "plain",
+                "hilbert-band", fs_z, enbw, E[r].copy() if keep_envelope else None,
+                {"band_hz": [lo, hi], "squared": squared, "window": window,
+                 "max_freq_hz": float(f[keep][-1]),
+                 "route": "one-sided band FFT, alias-free decimation"},
+            )
+    return out  # type: ignore[return-value]
 
 
 def squared_envelope_spectrum(
@@ -322,17 +378,30 @@ def local_floor(
     amp: np.ndarray, lo_idx: int, hi_idx: int, half_width_bins: int,
 ) -> float:
     """Median of ``amp`` over ``half_width_bins`` on either side of ``[lo_idx, hi_idx]``."""
+    return _median_beside(np.asarray(amp, dtype=np.float64), int(lo_idx), int(hi_idx),
+                          int(half_width_bins))
+
+
+@njit(cache=True, nogil=True)
+def _median_beside(amp: np.ndarray, lo_idx: int, hi_idx: int, half_width_bins: int) -> float:
+    """:func:`local_floor` compiled: the fault search calls it thousands of times per record.
+    The slices follow numpy's rules (clipped to the array; bin 0 never counts) and the median
+    is np.median's (mean of the two middle values for an even count)."""
     a = max(lo_idx - half_width_bins, 1)
     b = min(hi_idx + half_width_bins + 1, amp.size)
-    sel = np.concatenate((amp[a:lo_idx], amp[hi_idx + 1:b]))
-    n = sel.size
+    e1 = min(lo_idx, amp.size)
+    s2 = hi_idx + 1
+    n1 = max(e1 - a, 0)
+    n2 = max(b - s2, 0)
+    n = n1 + n2
     if n == 0:
-        return float("nan")
-    # np.median's own arithmetic (mean of the two middle values), without its overhead: the
-    # fault search calls this thousands of times per record
+        return np.nan
+    sel = np.empty(n)
+    sel[:n1] = amp[a:a + n1]
+    sel[n1:] = amp[s2:s2 + n2]
     k = n // 2
-    part = np.partition(sel, (k - 1, k) if n % 2 == 0 else k)
-    return float(part[k]) if n % 2 else float((part[k - 1] + part[k]) / 2)
+    part = np.partition(sel, k)  # part[:k] <= part[k]: its largest is the (k-1)-th value
+    return part[k] if n % 2 else (part[:k].max() + part[k]) / 2
 
 
 def band_metrics(

@@ -32,6 +32,7 @@ harmonics unless they stand above that comb's teeth by the detection margin.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import statistics
 from collections.abc import Mapping, Sequence
@@ -42,7 +43,13 @@ import numpy as np
 import scipy.fft as sfft
 
 from .bearings import Bearing, get_bearing
-from .envelope import EnvelopeSpectrum, check_band, envelope_spectrum, local_floor
+from .envelope import (
+    EnvelopeSpectrum,
+    check_band,
+    envelope_spectra,
+    envelope_spectrum,
+    local_floor,
+)
 from .errors import ParameterError
 from .kinematics import LABELS, FaultFrequencies, check_rpm, fault_frequencies
 from .progress import ProgressCallback, check_cancel, report
@@ -224,9 +231,12 @@ def known_comb_level(
             "significant": True, "explains": bool(k1 > 0)}
 
 
+@functools.lru_cache(maxsize=4096)
 def fisher_greater(k1: int, n1: int, k2: int, n2: int) -> float:
     """One-sided Fisher exact p-value that ``k1 / n1`` exceeds ``k2 / n2``: the hypergeometric
-    tail ``Pr(K >= k1)`` for ``k1 + k2`` successes drawn into groups of ``n1`` and ``n2``."""
+    tail ``Pr(K >= k1)`` for ``k1 + k2`` successes drawn into groups of ``n1`` and ``n2``.
+
+    Cached: a band search asks for the same few small tables thousands of times."""
     if k1 == 0:
         return 1.0
     kt, nt = k1 + k2, n1 + n2
@@ -283,20 +293,17 @@ def comb_explanation(
     excluded = _excluded_cum(excluded)
     n_orders = nmax - 1
     # every order's teeth (m fc) and between-teeth positions ((m + 1/2) fc) in one pass
-    ns, ms = [], []
-    for n in range(2, nmax + 1):
-        mmax = int(0.98 * fmax / (f_line / n)) - 1
-        if max_order is not None:
-            mmax = min(max_order * n, mmax)
-        if mmax < 3:
-            continue
-        m = np.arange(1, mmax + 1)
-        m = m[m % n != 0]
-        ns.append(np.full(m.size, n))
-        ms.append(m.astype(float))
-    if not ns:
+    orders = np.arange(2, nmax + 1)
+    mmax = (0.98 * fmax / (f_line / orders)).astype(np.int64) - 1
+    if max_order is not None:
+        mmax = np.minimum(max_order * orders, mmax)
+    orders, mmax = orders[mmax >= 3], mmax[mmax >= 3]
+    if orders.size == 0:
         return None
-    n_all, m_all = np.concatenate(ns), np.concatenate(ms)
+    n_rep = np.repeat(orders, mmax)
+    m_rep = np.arange(n_rep.size) - np.repeat(np.cumsum(mmax) - mmax, mmax) + 1  # 1..mmax
+    on_grid = m_rep % n_rep != 0
+    n_all, m_all = n_rep[on_grid], m_rep[on_grid].astype(float)
     fc_all = f_line / n_all
     on, f_on, m_on, r_on, k_on = _teeth(R, df, m_all * fc_all, m_all, n_all, excluded, hit_pfa)
     off, _, _, _, k_off = _teeth(R, df, (m_all + 0.5) * fc_all, m_all + 0.5, n_all, excluded,
@@ -314,15 +321,14 @@ def comb_explanation(
         k1, k2 = int(n_hits_on[n]), int(n_hits_off[n])
         p = fisher_greater(k1, n1, k2, n2)
         if best is None or p < best["p_value"]:
-            sel = g_on == n
-            on_n, m_n = on[sel], m_on[sel]
             best = {"order": int(n), "fundamental_hz": f_line / n, "hits_on_comb": k1,
                     "tested_on_comb": n1, "hits_between": k2,
-                    "tested_between": n2, "p_value": p, "_f": f_on[sel][on_n],
-                    "_m": m_n[on_n],
-                    **_tooth_level(on_n, m_n, r_on[sel])}
+                    "tested_between": n2, "p_value": p}
     if best is None:
         return None
+    sel = g_on == best["order"]
+    on_n, m_n = on[sel], m_on[sel]
+    best.update(_f=f_on[sel][on_n], _m=m_n[on_n], **_tooth_level(on_n, m_n, r_on[sel]))
     level = alpha / n_orders
     best["alpha_per_order"] = level
     best["n_orders"] = n_orders
@@ -1321,12 +1327,12 @@ def diagnose(
         cands = [b for b in tree_bands(fs, min_bandwidth)
                  if band_fmax is None or b[1] <= band_fmax + 1e-9]
         pfa_band = pfa / len(cands)
-        X = sfft.rfft(x)
+        spectra = envelope_spectra(x, fs, cands, squared=True,
+                                   max_freq=[max_freq_of(b) for b in cands], spectrum=sfft.rfft(x))
         first = []
-        for k, b in enumerate(cands):
+        for k, (b, es_b) in enumerate(zip(cands, spectra, strict=True)):
             check_cancel(cancel)
             report(progress, 0.45 + 0.4 * k / len(cands), f"band {b[0]:.0f}-{b[1]:.0f} Hz")
-            es_b = envelope_spectrum(x, fs, b, squared=True, max_freq=max_freq_of(b), spectrum=X)
             id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics, pfa=pfa_band,
                                   **comb_opts)
             first.append((b, es_b, id_b))

@@ -8,8 +8,10 @@ import pytest
 from bearingdx.envelope import (
     band_analytic,
     band_metrics,
+    envelope_spectra,
     envelope_spectrum,
     envspectrum_matlab,
+    local_floor,
     squared_envelope_spectrum,
 )
 from bearingdx.errors import ParameterError
@@ -148,3 +150,33 @@ def test_fault_band_metrics_ball_with_cage_sidebands():
     assert ms["1x2BSF+1xFTF"].prominence_db > 20
     assert ms["1xFTF"].prominence_db < 12
     assert ms["1xBPFO"].prominence_db < 12
+
+
+def test_envelope_spectra_equal_envelope_spectrum_band_by_band():
+    # the batched band search must be the single-band route, exactly (same bits)
+    fs = 20000.0
+    x = am(fs=fs, n=40000) + 0.1 * np.random.default_rng(3).normal(size=40000)
+    bands = [(2000.0, 4000.0), (2500.0, 4500.0), (1000.0, 5000.0), (0.0, fs / 2), (3000.0, 3100.0)]
+    tops = [300.0, None, 150.0, 500.0, None]
+    many = envelope_spectra(x, fs, bands, max_freq=tops, keep_envelope=True)
+    for b, top, es in zip(bands, tops, many, strict=True):
+        one = envelope_spectrum(x, fs, b, max_freq=top, keep_envelope=True)
+        assert np.array_equal(es.freq, one.freq) and np.array_equal(es.amplitude, one.amplitude)
+        assert np.array_equal(es.envelope, one.envelope)
+        assert es.params == one.params and es.fs_envelope == one.fs_envelope
+    with pytest.raises(ParameterError, match="max_freq"):
+        envelope_spectra(x, fs, bands, max_freq=[1.0])
+
+
+def test_local_floor_is_the_median_beside_the_window():
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        n = int(rng.integers(1, 200))
+        amp = rng.exponential(size=n)
+        lo = int(rng.integers(0, n + 3))
+        hi = lo + int(rng.integers(0, 10))
+        hw = int(rng.integers(0, 60))
+        a, b = max(lo - hw, 1), min(hi + hw + 1, n)
+        sel = np.concatenate((amp[a:lo], amp[hi + 1:b]))
+        want = float(np.median(sel)) if sel.size else np.nan
+        assert local_floor(amp, lo, hi, hw) == pytest.approx(want, rel=0, abs=0, nan_ok=True)
