@@ -113,6 +113,25 @@ def test_aligned_windows_interpolate_the_envelope_linearly():
         assert np.allclose(row, ref, rtol=0, atol=1e-12)
 
 
+def test_band_record_rows_are_the_single_band_analytic_signals():
+    """The detector transforms the record once and takes all its bands from that spectrum:
+    each row must be the single-band analytic signal (same bits), and a tone must come out
+    at its amplitude in its band and vanish outside."""
+    from bearingdx.detectors._dsp import BandRecord, analytic_band
+
+    fs, n = 20000.0, 30011
+    t = np.arange(n) / fs
+    x = 0.7 * np.cos(2 * np.pi * 3000.0 * t + 0.3)
+    x += 0.01 * np.random.default_rng(4).standard_normal(n)
+    bands = [(2000.0, 4000.0), (6000.0, 8000.0), (0.0, fs / 2), (2900.0, 9990.0)]
+    rows = BandRecord.of(x, fs).analytic(bands)
+    for b, z in zip(bands, rows, strict=True):
+        assert np.array_equal(z, analytic_band(x, fs, *b))
+    mid = slice(n // 4, 3 * n // 4)
+    assert np.median(np.abs(rows[0][mid])) == pytest.approx(0.7, rel=0.02)
+    assert np.median(np.abs(rows[1][mid])) < 0.01
+
+
 def test_kurtosis_band_search_matches_full_rate_kurtosis():
     """The band search decimates each band; its kurtosis must equal the one of the full-rate
     band signal (brute force: masked FFT, inverse at the record's own rate)."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import fft as sfft
@@ -22,30 +23,51 @@ def analytic_band(x: np.ndarray, fs: float, low: float, high: float,
     the filter's impulse response is compact and an onset is smeared symmetrically (its
     half-height point stays at the true onset) instead of showing ideal-filter Gibbs ripples.
     """
-    n = x.size
-    nfft = sfft.next_fast_len(n)
-    # only the non-negative frequencies are kept (the Nyquist bin of an even length counts
-    # as negative), so the real-input transform holds everything needed
-    npos = (nfft + 1) // 2
-    spec = sfft.rfft(x, nfft)[:npos]
-    fp = sfft.rfftfreq(nfft, 1.0 / fs)[:npos]
-    low = max(0.0, float(low))
-    high = min(float(high), fs / 2)
-    width = max(high - low, 1e-9)
-    edge = max(taper * width, 2.0 * fs / nfft)
-    gain = np.ones_like(fp)
-    lo_ramp = (fp >= low - edge) & (fp < low + edge)
-    hi_ramp = (fp > high - edge) & (fp <= high + edge)
-    gain[fp < low - edge] = 0.0
-    gain[fp > high + edge] = 0.0
-    gain[lo_ramp] = 0.5 * (1 + np.sin(0.5 * np.pi * (fp[lo_ramp] - low) / edge))
-    gain[hi_ramp] = np.minimum(gain[hi_ramp],
-                               0.5 * (1 - np.sin(0.5 * np.pi * (fp[hi_ramp] - high) / edge)))
-    w = 2.0 * gain
-    w[0] = gain[0]
-    y = np.zeros(nfft, dtype=np.complex128)
-    y[:npos] = spec * w
-    return sfft.ifft(y)[:n]
+    return BandRecord.of(x, fs).analytic([(low, high)], taper)[0]
+
+
+@dataclass(frozen=True, eq=False)
+class BandRecord:
+    """A record with its one-sided spectrum, for the many band-limited analytic signals a
+    detector takes of it (:func:`analytic_band`): the record is transformed once."""
+
+    fs: float
+    n: int
+    spectrum: np.ndarray  # rfft at next_fast_len(n), the non-negative frequencies only
+
+    @classmethod
+    def of(cls, x: np.ndarray, fs: float) -> BandRecord:
+        n = x.size
+        nfft = sfft.next_fast_len(n)
+        # only the non-negative frequencies are kept (the Nyquist bin of an even length
+        # counts as negative), so the real-input transform holds everything needed
+        return cls(float(fs), n, sfft.rfft(x, nfft)[:(nfft + 1) // 2])
+
+    def analytic(self, bands: list[tuple[float, float]], taper: float = 0.15,
+                 workers: int = -1) -> np.ndarray:
+        """:func:`analytic_band` of the record in each band, one row per band (their inverse
+        FFTs share ``workers`` threads)."""
+        fs, npos = self.fs, self.spectrum.size
+        nfft = sfft.next_fast_len(self.n)
+        fp = sfft.rfftfreq(nfft, 1.0 / fs)[:npos]
+        y = np.zeros((len(bands), nfft), dtype=np.complex128)
+        for r, (lo, hi) in enumerate(bands):
+            low = max(0.0, float(lo))
+            high = min(float(hi), fs / 2)
+            width = max(high - low, 1e-9)
+            edge = max(taper * width, 2.0 * fs / nfft)
+            gain = np.ones_like(fp)
+            lo_ramp = (fp >= low - edge) & (fp < low + edge)
+            hi_ramp = (fp > high - edge) & (fp <= high + edge)
+            gain[fp < low - edge] = 0.0
+            gain[fp > high + edge] = 0.0
+            gain[lo_ramp] = 0.5 * (1 + np.sin(0.5 * np.pi * (fp[lo_ramp] - low) / edge))
+            gain[hi_ramp] = np.minimum(
+                gain[hi_ramp], 0.5 * (1 - np.sin(0.5 * np.pi * (fp[hi_ramp] - high) / edge)))
+            w = 2.0 * gain
+            w[0] = gain[0]
+            y[r, :npos] = self.spectrum * w
+        return sfft.ifft(y, axis=-1, workers=workers)[:, :self.n]
 
 
 def envelope(x: np.ndarray, fs: float, band: tuple[float, float]) -> np.ndarray:

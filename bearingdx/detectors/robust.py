@@ -68,6 +68,7 @@ from numba import njit
 from ..errors import ParameterError
 from ..preprocess import ar_residual
 from ._dsp import (
+    BandRecord,
     analytic_band,
     find_exit_peaks,
     kurtosis_band,
@@ -938,12 +939,14 @@ class _ImpulseBand:
     sig: float
 
 
-def _band_windows(x: np.ndarray, fs: float, band: tuple[float, float], t_ref: np.ndarray,
-                  tau: np.ndarray) -> np.ndarray:
-    """Power envelope (units of x^2) of ``x`` in ``band`` (Hz) sampled at ``t_ref + tau`` (s)
-    for every pass whose window lies in the record (:func:`aligned_windows`)."""
-    env = np.abs(analytic_band(x, fs, *band))
-    return aligned_windows(env**2, fs, t_ref, tau)[0]
+def _band_windows(rec: BandRecord, bands: list[tuple[float, float]], t_ref: np.ndarray,
+                  tau: np.ndarray) -> list[np.ndarray]:
+    """Power envelope (units of x^2) of the record in each of ``bands`` (Hz) sampled at
+    ``t_ref + tau`` (s) for every pass whose window lies in the record
+    (:func:`aligned_windows`). Two bands share an inverse FFT at a time (two threads; a
+    long record's analytic signals are large)."""
+    return [aligned_windows(np.abs(z)**2, rec.fs, t_ref, tau)[0]
+            for i in range(0, len(bands), 2) for z in rec.analytic(bands[i:i + 2])]
 
 
 def _kept_profile(win: np.ndarray, keep: np.ndarray, grid: _Grid, how: str) -> np.ndarray:
@@ -1073,15 +1076,15 @@ def _boxcar(smooth: float, step: float) -> np.ndarray | None:
     return np.ones(m) / m
 
 
-def _impulse_band(x: np.ndarray, fs: float, band_x: tuple[float, float],
+def _impulse_band(rec: BandRecord, band_x: tuple[float, float],
                   band_e: tuple[float, float], t_exit: np.ndarray, grid: _Grid,
                   keep: np.ndarray, how: str, kernel: np.ndarray | None) -> _ImpulseBand:
     """The exit-aligned average in the band above the exit resonance
     (:func:`impulse_check_band`) and its noise level."""
     # the band above the exit resonance: there an impact is sharpest and the entry's
     # de-stressing (a step, spectrum falling as 1/f) weakest
-    band_i = impulse_check_band(band_x, band_e, fs)
-    win_i = _band_windows(x, fs, band_i, t_exit, grid.tau)
+    band_i = impulse_check_band(band_x, band_e, rec.fs)
+    win_i = _band_windows(rec, [band_i], t_exit, grid.tau)[0]
     pw_raw = _kept_profile(win_i, keep, grid, how)
     pw = _smoothed(pw_raw, kernel)
     # noise of the averaged profile from the pass-to-pass scatter (standard error of the
@@ -1092,7 +1095,7 @@ def _impulse_band(x: np.ndarray, fs: float, band_x: tuple[float, float],
     return _ImpulseBand(band_i, win_i, pw, pw_raw, sig)
 
 
-def _time_exit_in_bands(x: np.ndarray, fs: float, cands: list[tuple[float, float]],
+def _time_exit_in_bands(rec: BandRecord, cands: list[tuple[float, float]],
                         t_exit: np.ndarray, grid: _Grid, keep: np.ndarray, period: float,
                         threshold: float, how: str, lobe_span: float
                         ) -> tuple[_ExitTiming | None, list[tuple[float, float]]]:
@@ -1101,8 +1104,7 @@ def _time_exit_in_bands(x: np.ndarray, fs: float, cands: list[tuple[float, float
     no band shows a clear onset) and every band's (onset, uncertainty) (s)."""
     best: _ExitTiming | None = None
     onsets: list[tuple[float, float]] = []  # every candidate band's (onset, uncertainty)
-    for cb in cands:
-        win_c = _band_windows(x, fs, cb, t_exit, grid.tau)
+    for cb, win_c in zip(cands, _band_windows(rec, cands, t_exit, grid.tau), strict=True):
         got = exit_onset(_kept_profile(win_c, keep, grid, how), grid.tau, grid.base, period,
                          cb[1] - cb[0], threshold, lobe_span=lobe_span)
         if got is None:
@@ -1161,7 +1163,7 @@ def _high_band_override(imp: _ImpulseBand, band_x: tuple[float, float], tau_c: f
     return _ExitTiming(tau_i, math.nan, band_i, imp.win, win_wi), note
 
 
-def _time_exit(x: np.ndarray, fs: float, band_x: tuple[float, float],
+def _time_exit(rec: BandRecord, band_x: tuple[float, float],
                band_t: tuple[float, float], cands: list[tuple[float, float]],
                imp: _ImpulseBand, t_exit: np.ndarray, grid: _Grid, keep: np.ndarray,
                period: float, threshold: float, how: str, kernel: np.ndarray | None,
@@ -1174,7 +1176,7 @@ def _time_exit(x: np.ndarray, fs: float, band_x: tuple[float, float],
     band timed it: the exits stay the exit band's aligned peaks; whether the impulse band
     overrode the candidate bands; every candidate band's (onset, uncertainty) (s); the
     warnings to show)."""
-    best, onsets = _time_exit_in_bands(x, fs, cands, t_exit, grid, keep, period, threshold,
+    best, onsets = _time_exit_in_bands(rec, cands, t_exit, grid, keep, period, threshold,
                                        how, beat)
     if best is None:
         notes = ["no band shows a clear exit onset: the exits are the exit band's aligned "
@@ -1184,7 +1186,7 @@ def _time_exit(x: np.ndarray, fs: float, band_x: tuple[float, float],
         notes = [f"exit onset timed in {band_t[0]:.0f}-{band_t[1]:.0f} Hz (of {len(cands)} "
                  f"candidate bands, the best resolved: +-{best.unc * 1e3:.2g} ms)"]
     tau_c = best.tau_c if best is not None else 0.0
-    got = _high_band_override(imp, band_x, tau_c, band_t, grid, keep, how, period, fs,
+    got = _high_band_override(imp, band_x, tau_c, band_t, grid, keep, how, period, rec.fs,
                               threshold, kernel, beat)
     if got is None:
         return best, False, onsets, notes
@@ -1331,7 +1333,7 @@ def _residual_conflict(x: np.ndarray, fs: float, timing: _ExitTiming | None,
     x_res, info = ar_residual(x[:1 << 16])
     if x.size > 1 << 16:
         x_res, info = ar_residual(x, info["order"])
-    win = _band_windows(x_res, fs, b, t_exit, grid.tau)
+    win = _band_windows(BandRecord.of(x_res, fs), [b], t_exit, grid.tau)[0]
     got = exit_onset(_kept_profile(win, keep, grid, how), grid.tau, grid.base, period,
                      b[1] - b[0], threshold)
     if got is None:
@@ -1491,8 +1493,15 @@ class RobustDetector(DetectorBase):
         # 1. bands
         band_x, band_e, notes = choose_bands(x, fs, context, p["exit_band"], p["entry_band"])
         warnings += notes
-        env_x = np.abs(analytic_band(x, fs, *band_x))
-        pow_e = np.abs(analytic_band(x, fs, *band_e)) ** 2
+        # exit timing: from the resonance band's low edge up to near Nyquist, the sharpest
+        # edge available that excludes the low-frequency entry response
+        band_t = (band_x[0], min(0.95 * fs / 2, 2 * band_x[1] - band_x[0]))
+        rec = BandRecord.of(x, fs)
+        z = rec.analytic([band_x, band_e] + ([band_t] if band_t != band_x else []))
+        env_x = np.abs(z[0])
+        pow_e = np.abs(z[1]) ** 2
+        pow_t = (env_x if band_t == band_x else np.abs(z[2])) ** 2
+        del z
         # 2. exit impulses, aligned on the median exit envelope
         expected = x.size / (T * fs)
         peaks, notes = _exit_peaks(env_x, fs, T, expected, p["min_passes"], band_x)
@@ -1509,10 +1518,6 @@ class RobustDetector(DetectorBase):
         w_post = 0.15 * T
         step = 1.0 / (fs * p["upsample"])
         grid = _Grid(np.arange(-w_pre - 0.15 * T, w_post, step), step, w_pre)
-        # exit timing: from the resonance band's low edge up to near Nyquist, the sharpest
-        # edge available that excludes the low-frequency entry response
-        band_t = (band_x[0], min(0.95 * fs / 2, 2 * band_x[1] - band_x[0]))
-        pow_t = (env_x if band_t == band_x else np.abs(analytic_band(x, fs, *band_t))) ** 2
         avgs = _averages(pow_e, pow_t, fs, t_exit, grid, how, p["min_passes"])
         smooth, notes = _beat(p["smooth"], avgs.avg_x, grid.tau, 0.6 * w_post)
         warnings += notes
@@ -1528,13 +1533,13 @@ class RobustDetector(DetectorBase):
             warnings.append(f"{n_out} pass(es) left out of the average (outlying energy)")
         ker = _boxcar(smooth, step)
         avg_e, avg_x = _smoothed(avgs.avg_e, ker), _smoothed(avgs.avg_x, ker)
-        imp = _impulse_band(x, fs, band_x, band_e, t_exit, grid, keep, how, ker)
+        imp = _impulse_band(rec, band_x, band_e, t_exit, grid, keep, how, ker)
 
         # 4. exit onset: the re-contact impact is timed in the band where its onset is best
         # resolved (exit_timing_band), not in the exit band, whose low part also carries the
         # slow unloading hump and whose narrowness smears the onset over ~1/bandwidth
         cands = timing_bands(band_x, _entry_low(fs, context), fs)
-        timing, overridden, onsets, notes = _time_exit(x, fs, band_x, band_t, cands, imp,
+        timing, overridden, onsets, notes = _time_exit(rec, band_x, band_t, cands, imp,
                                                        t_exit, grid, keep, T, thr, how, ker,
                                                        smooth)
         warnings += notes
