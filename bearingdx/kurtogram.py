@@ -292,7 +292,7 @@ def _measures(c: np.ndarray, which: tuple[str, ...], real: bool = False) -> dict
         if "negentropy-time" in which:
             out["negentropy-time"] = _negentropy(se)
         if "negentropy-frequency" in which:
-            s = sfft.rfft(se - se.mean(axis=-1, keepdims=True), axis=-1)[..., 1:]
+            s = sfft.rfft(se - se.mean(axis=-1, keepdims=True), axis=-1, workers=-1)[..., 1:]
             out["negentropy-frequency"] = _negentropy(s.real**2 + s.imag**2)
     return out
 
@@ -302,6 +302,15 @@ def _interleave(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out[0::2] = a
     out[1::2] = b
     return out
+
+
+def _padded_dfts(filters: tuple[np.ndarray, ...], n: int) -> np.ndarray:
+    """DFTs of length ``n`` of the zero-padded ``filters`` (one per row, transformed by all
+    cores at once; ``scipy.fft.fft(f, n)`` of each, to the bit)."""
+    taps = np.zeros((len(filters), n), dtype=np.result_type(*filters))
+    for r, f in enumerate(filters):
+        taps[r, :f.size] = f
+    return sfft.fft(taps, axis=-1, workers=-1)
 
 
 def _tree_rows(
@@ -350,9 +359,10 @@ def _tree_rows(
     kk = np.arange(n_full)
     ph1 = np.exp(2j * np.pi * kk / n_full)  # advance one sample: keep conv[1::2]
     ph2 = ph1 * ph1  # advance two samples: keep conv[2::3]
-    HF = sfft.fft(h, n_full) * ph1
-    GF = sfft.fft(g, n_full) * ph1
-    TF = [sfft.fft(hj, n_full) * ph2 for hj in (h1, h2, h3)]
+    dfts = _padded_dfts((h, g, h1, h2, h3), n_full)
+    HF, GF = dfts[0] * ph1, dfts[1] * ph1
+    TF = [d * ph2 for d in dfts[2:]]
+    del dfts
     only_kurt = len(which) == 1 and which[0].startswith("kurtosis")
 
     def measures(c: np.ndarray, start: int) -> dict[str, np.ndarray]:
@@ -366,7 +376,7 @@ def _tree_rows(
         stride = n_full // n
         fl = [np.ascontiguousarray(F[::stride]) for F in (HF, GF, *TF)]
         children, thirds, flip = _split_spectra(spec, *fl, k <= nlevel - 1)
-        c = sfft.ifft(children, axis=-1)
+        c = sfft.ifft(children, axis=-1, workers=-1)
         if flip:
             c[1::2, 0::2] *= -1.0  # (-1)^(m+1) in the time domain
         mc = measures(c[0::2], lh), measures(c[1::2], lg)  # a: trim len(h)-1, d: len(g)-1
@@ -374,7 +384,7 @@ def _tree_rows(
         levels.append(float(k))
         rows.append({w: _interleave(mc[0][w][:, None], mc[1][w][:, None])[:, 0] for w in which})
         if k <= nlevel - 1:
-            mt = measures(sfft.ifft(thirds, axis=-1, overwrite_x=True), lh)
+            mt = measures(sfft.ifft(thirds, axis=-1, overwrite_x=True, workers=-1), lh)
             levels.append(k + l3)
             rows.append(mt)
         spec = children
