@@ -132,6 +132,29 @@ def test_band_record_rows_are_the_single_band_analytic_signals():
     assert np.median(np.abs(rows[1][mid])) < 0.01
 
 
+def test_passes_aligned_on_another_burst_are_realigned():
+    """Exits read on a later burst of their own pass (the exit band holds the entry's, the
+    impact's and a ringing lobe's bursts) are moved onto the burst the other passes show;
+    well aligned passes are left to the fine alignment."""
+    from bearingdx.detectors.robust import _realign_lobes
+
+    fs, period = 20000.0, 0.01
+    t_true = 0.02 + period * np.arange(60)
+    t = np.arange(int(0.64 * fs)) / fs
+    env = np.zeros_like(t)
+    for tc in t_true:  # entry 0.6 ms before the impact, a ringing lobe 1.35 ms after it
+        for dt_b, a in ((-0.6e-3, 1.0), (0.0, 0.5), (1.35e-3, 0.8)):
+            env += a * np.exp(-0.5 * ((t - tc - dt_b) / 0.12e-3) ** 2)
+    env += 0.02 * np.random.default_rng(5).random(t.size)
+    late = np.zeros(t_true.size, dtype=bool)
+    late[::3] = True
+    t_read = t_true + np.where(late, 1.35e-3, 0.0) + 0.4 / fs
+    out, n_moved = _realign_lobes(env, fs, t_read, period, 0.4 * period, 0.15 * period)
+    assert n_moved == late.sum()
+    assert np.all(np.abs(out - t_true - 0.4 / fs) < 1.0 / fs)
+    assert np.array_equal(out[~late], t_read[~late])
+
+
 def test_kurtosis_band_search_matches_full_rate_kurtosis():
     """The band search decimates each band; its kurtosis must equal the one of the full-rate
     band signal (brute force: masked FFT, inverse at the record's own rate)."""
@@ -783,6 +806,30 @@ def test_model_record_whose_impact_the_entry_ringing_masks_is_not_sized():
         else:
             assert not hits.extra["exit_rejected_reason"]
             assert hits.dt_best == pytest.approx(sim.events.impulse_interval, rel=0.06)
+
+
+def test_model_record_whose_passes_peak_on_different_bursts_is_not_sized_wrongly():
+    # a model record (1.32 mm, 1672 rpm, 20 kHz, 0.1 mm deep, 11 dB): in the 0.8-2.5 kHz exit
+    # band the entry's burst, the impact's and a ringing lobe 1.35 ms later stand about as
+    # high, and 22 of 76 passes took the ringing lobe for their exit. Their entries then
+    # averaged into copies 1.3-1.9 ms before the true one, and the first rise read 2.23 ms
+    # for a true 0.61 ms interval (+154 % in length). Realigned onto the burst the other
+    # passes show, the profile has one entry; what is left is refused, not sized.
+    import warnings
+
+    from bearingdx.defects import OuterRaceSpall
+    from bearingdx.simulate import OperatingPoint, simulate
+
+    rpm, fs, depth = 1672.0, 20000.0, 0.1e-3
+    ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = simulate(BEARING, OperatingPoint(rpm, 500.0, slip=0.0),
+                       OuterRaceSpall(1.32e-3, depth), fs=fs, duration=1.0, seed=10, snr_db=11.0)
+    hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
+    assert any("realigned onto the exit burst" in w for w in hits.warnings)
+    true_dt = sim.events.impulse_interval
+    assert math.isnan(hits.dt_best) or hits.dt_best == pytest.approx(true_dt, rel=0.1)
 
 
 def test_few_per_pass_intervals_leave_the_interval_unmeasured():

@@ -1023,6 +1023,33 @@ def _align_exits(env_x: np.ndarray, fs: float, t_exit: np.ndarray, period: float
     return t_exit
 
 
+def _realign_lobes(env_x: np.ndarray, fs: float, t_exit: np.ndarray, period: float,
+                   w_pre: float, w_post: float) -> tuple[np.ndarray, int]:
+    """Exit instants (s) of the passes whose exit-band peak was another burst of the same
+    pass, moved onto the burst the median pass shows, and how many moved.
+
+    Where the exit band holds several bursts of comparable height - the entry's response,
+    the impact's, the ringing a lobe after it - each pass's own maximum can be any of them,
+    and the passes aligned on different bursts average into a profile with copies of the
+    entry before the true one. Each pass's exit envelope window (-``w_pre`` .. ``w_post``
+    around its exit) is cross-correlated with the median window over lags up to
+    ``w_post``; only moves beyond the fine alignment's reach (3 samples,
+    :func:`_align_exits`) are applied."""
+    step = 1.0 / fs
+    tau = np.arange(-w_pre - w_post, 2 * w_post, step)
+    out = t_exit.copy()
+    moved = np.zeros(t_exit.size, dtype=bool)
+    for _ in range(2):  # the second pass aligns on the median of the mended passes
+        win, used = aligned_windows(env_x, fs, out, tau)
+        if used.size < 3:
+            break
+        shifts, _ = template_shifts(win, np.median(win, axis=0), step, w_post)
+        far = np.abs(shifts) > 3.0 / fs
+        out[used[far]] += shifts[far]
+        moved[used[far]] = True
+    return out, int(moved.sum())
+
+
 def _averages(pow_e: np.ndarray, pow_t: np.ndarray, fs: float, t_ref: np.ndarray,
               grid: _Grid, how: str, min_passes: int) -> _Averages:
     """Synchronous averages of the entry-band and timing-band power envelopes ``pow_e``,
@@ -1508,6 +1535,11 @@ class RobustDetector(DetectorBase):
         warnings += notes
         sparse = _sparse_reason(peaks.size, expected)
         t_exit, snr_x = exit_onsets(env_x, fs, T, thr, peaks)
+        t_exit, n_moved = _realign_lobes(env_x, fs, t_exit, T, p["max_dt_fraction"] * T,
+                                         0.15 * T)
+        if n_moved:
+            warnings.append(f"{n_moved} pass(es) realigned onto the exit burst the others "
+                            "show (their own exit-band peak was another burst)")
         t_exit = _align_exits(env_x, fs, t_exit, T)
 
         # 3. synchronous averages of the *power* envelopes aligned on the exits: noise power
