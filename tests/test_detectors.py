@@ -132,6 +132,30 @@ def test_band_record_rows_are_the_single_band_analytic_signals():
     assert np.median(np.abs(rows[1][mid])) < 0.01
 
 
+def test_template_shifts_by_fft_equal_the_per_lag_products():
+    """Beyond 16 lags the cross-correlation is taken by FFT; it must give the shifts and
+    qualities of the direct mean-removed products at every lag."""
+    from bearingdx.detectors.robust import template_shifts
+
+    rng = np.random.default_rng(6)
+    m, nl, step = 400, 40, 0.5
+    template = np.exp(-0.5 * ((np.arange(m) - 200) / 12.0) ** 2)
+    true = rng.uniform(-30, 30, 25)
+    win = np.array([np.interp(np.arange(m) - d, np.arange(m), template) for d in true])
+    win += 0.05 * rng.random(win.shape)
+    tpl = template[nl:m - nl] - template[nl:m - nl].mean()
+    c = np.array([[(w[nl + g:m - nl + g] - w[nl + g:m - nl + g].mean()) @ tpl
+                   for g in range(-nl, nl + 1)] for w in win])
+    k = np.clip(np.argmax(c, axis=1), 1, 2 * nl - 1)
+    r = np.arange(win.shape[0])
+    a, b, cc = c[r, k - 1], c[r, k], c[r, k + 1]
+    want = (k - nl + 0.5 * (a - cc) / (a - 2 * b + cc)) * step
+    shift, quality = template_shifts(win, template, step, nl * step)
+    assert np.allclose(shift, want, rtol=0, atol=1e-9)
+    assert np.allclose(shift, true * step, atol=0.5 * step)  # and they find the true shifts
+    assert np.all(quality > 0.9)
+
+
 def test_passes_aligned_on_another_burst_are_realigned():
     """Exits read on a later burst of their own pass (the exit band holds the entry's, the
     impact's and a ringing lobe's bursts) are moved onto the burst the other passes show;

@@ -66,6 +66,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
+from scipy import fft as sfft
 
 from ..errors import ParameterError
 from ..preprocess import ar_residual
@@ -452,10 +453,15 @@ def template_shifts(win: np.ndarray, template: np.ndarray, step: float, max_lag:
         return np.zeros(win.shape[0]), np.zeros(win.shape[0])
     tpl = template[nl:m - nl] - template[nl:m - nl].mean()
     lags = np.arange(-nl, nl + 1)
-    c = np.empty((win.shape[0], lags.size))
-    for j, lag in enumerate(lags):
-        seg = win[:, nl + lag:m - nl + lag]
-        c[:, j] = (seg - seg.mean(axis=1, keepdims=True)) @ tpl
+    if nl <= 16:
+        c = np.empty((win.shape[0], lags.size))
+        for j, lag in enumerate(lags):
+            seg = win[:, nl + lag:m - nl + lag]
+            c[:, j] = (seg - seg.mean(axis=1, keepdims=True)) @ tpl
+    else:  # many lags: the same products by FFT (tpl sums to zero, so no segment means)
+        nfft = sfft.next_fast_len(m + tpl.size)
+        c = sfft.irfft(sfft.rfft(win, nfft, axis=1) * np.conj(sfft.rfft(tpl, nfft)), nfft,
+                       axis=1)[:, :lags.size]
     k = np.clip(np.argmax(c, axis=1), 1, lags.size - 2)
     r = np.arange(win.shape[0])
     a, b, cc = c[r, k - 1], c[r, k], c[r, k + 1]
