@@ -127,6 +127,11 @@ def _window_threshold(p: float, n_bins: int) -> float:
 
 def _json_safe(obj: Any) -> Any:
     """A copy with non-finite floats as None and numpy scalars as Python ones (JSON-safe)."""
+    t = type(obj)  # the common leaves first: the band search converts ~30000 per record
+    if t is float:
+        return obj if math.isfinite(obj) else None
+    if t is int or t is bool or t is str or obj is None:
+        return obj
     if isinstance(obj, dict):
         return {k: _json_safe(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
