@@ -173,7 +173,8 @@ def test_passes_aligned_on_another_burst_are_realigned():
     late = np.zeros(t_true.size, dtype=bool)
     late[::3] = True
     t_read = t_true + np.where(late, 1.35e-3, 0.0) + 0.4 / fs
-    out, n_moved = _realign_lobes(env, fs, t_read, period, 0.4 * period, 0.15 * period)
+    out, n_moved = _realign_lobes(env, fs, t_read, period, 0.4 * period, 0.15 * period,
+                                  4000.0)
     assert n_moved == late.sum()
     assert np.all(np.abs(out - t_true - 0.4 / fs) < 1.0 / fs)
     assert np.array_equal(out[~late], t_read[~late])

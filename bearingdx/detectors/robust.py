@@ -1032,7 +1032,7 @@ def _align_exits(env_x: np.ndarray, fs: float, t_exit: np.ndarray, period: float
 
 
 def _realign_lobes(env_x: np.ndarray, fs: float, t_exit: np.ndarray, period: float,
-                   w_pre: float, w_post: float) -> tuple[np.ndarray, int]:
+                   w_pre: float, w_post: float, bandwidth: float) -> tuple[np.ndarray, int]:
     """Exit instants (s) of the passes whose exit-band peak was another burst of the same
     pass, moved onto the burst the median pass shows, and how many moved.
 
@@ -1041,8 +1041,12 @@ def _realign_lobes(env_x: np.ndarray, fs: float, t_exit: np.ndarray, period: flo
     and the passes aligned on different bursts average into a profile with copies of the
     entry before the true one. Each pass's exit envelope window (-``w_pre`` .. ``w_post``
     around its exit) is cross-correlated with the median window over lags up to
-    ``w_post``; only moves beyond the fine alignment's reach (3 samples,
-    :func:`_align_exits`) are applied."""
+    ``w_post``. Only moves to another burst are applied - beyond the envelope's resolution
+    in the exit band (1 / ``bandwidth``, Hz) and the fine alignment's reach (3 samples,
+    :func:`_align_exits`); smaller ones re-time a pass within its burst, which the fine
+    alignment does - and only when they concern a minority of the passes:
+    the median pass is taken to show the right burst, which a majority on the move
+    contradicts (the lag range, 0.15 period, then spans other bursts of the pattern)."""
     step = 1.0 / fs
     tau = np.arange(-w_pre - w_post, 2 * w_post, step)
     out = t_exit.copy()
@@ -1052,7 +1056,9 @@ def _realign_lobes(env_x: np.ndarray, fs: float, t_exit: np.ndarray, period: flo
         if used.size < 3:
             break
         shifts, _ = template_shifts(win, np.median(win, axis=0), step, w_post)
-        far = np.abs(shifts) > 3.0 / fs
+        far = np.abs(shifts) > max(3.0 / fs, 1.0 / bandwidth)
+        if not 2 * int((far | moved[used]).sum()) < used.size:
+            break
         out[used[far]] += shifts[far]
         moved[used[far]] = True
     return out, int(moved.sum())
@@ -1544,7 +1550,7 @@ class RobustDetector(DetectorBase):
         sparse = _sparse_reason(peaks.size, expected)
         t_exit, snr_x = exit_onsets(env_x, fs, T, thr, peaks)
         t_exit, n_moved = _realign_lobes(env_x, fs, t_exit, T, p["max_dt_fraction"] * T,
-                                         0.15 * T)
+                                         0.15 * T, band_x[1] - band_x[0])
         if n_moved:
             warnings.append(f"{n_moved} pass(es) realigned onto the exit burst the others "
                             "show (their own exit-band peak was another burst)")
