@@ -9,7 +9,8 @@ Method
 2. Exit impulses: local maxima of the exit-band envelope about one fault period apart (the
    period from the measured BPFO, so slip is included), above the noise floor. A pass whose
    peak was another burst of its own pass (the entry's, a ringing lobe's) is first moved
-   onto the burst the median pass shows (:func:`_realign_lobes`); then each pass is
+   onto the burst the median pass shows, when such passes are a minority
+   (:func:`_realign_lobes`); then each pass is
    aligned on the median exit envelope (sub-sample cross-correlation). When the exit
    response beats, every pass is moved by -1, 0 or +1 beat onto the lobe the others sit on
    (:func:`unwrap_lobes`).
