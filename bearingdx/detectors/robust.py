@@ -1043,10 +1043,10 @@ def _realign_lobes(env_x: np.ndarray, fs: float, t_exit: np.ndarray, period: flo
     entry before the true one. Each pass's exit envelope window (-``w_pre`` .. ``w_post``
     around its exit) is cross-correlated with the median window over lags up to
     ``w_post``. Only moves to another burst are applied - beyond the envelope's resolution
-    in the exit band (1 / ``bandwidth``, Hz) and the fine alignment's reach (3 samples,
-    :func:`_align_exits`); smaller ones re-time a pass within its burst, which the fine
-    alignment does - and only when they concern a minority of the passes:
-    the median pass is taken to show the right burst, which a majority on the move
+    in the exit band (1 / ``bandwidth``, the band width in Hz) and the fine alignment's
+    reach (3 samples, :func:`_align_exits`); smaller ones re-time a pass within its
+    burst, which the fine alignment does - and only when they concern a minority of the
+    passes: the median pass is taken to show the right burst, which a majority on the move
     contradicts (the lag range, 0.15 period, then spans other bursts of the pattern)."""
     step = 1.0 / fs
     tau = np.arange(-w_pre - w_post, 2 * w_post, step)
