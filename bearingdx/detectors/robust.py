@@ -67,7 +67,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
-from scipy import fft as sfft
+from scipy.signal import fftconvolve
 
 from ..errors import ParameterError
 from ..preprocess import ar_residual
@@ -459,10 +459,9 @@ def template_shifts(win: np.ndarray, template: np.ndarray, step: float, max_lag:
         for j, lag in enumerate(lags):
             seg = win[:, nl + lag:m - nl + lag]
             c[:, j] = (seg - seg.mean(axis=1, keepdims=True)) @ tpl
-    else:  # many lags: the same products by FFT (tpl sums to zero, so no segment means)
-        nfft = sfft.next_fast_len(m + tpl.size)
-        c = sfft.irfft(sfft.rfft(win, nfft, axis=1) * np.conj(sfft.rfft(tpl, nfft)), nfft,
-                       axis=1)[:, :lags.size]
+    else:  # many lags: the same products by FFT (tpl sums to zero, so no segment means;
+        # the loop above stays for the few lags of the fine alignment, whose bits it fixes)
+        c = fftconvolve(win, tpl[None, ::-1], mode="valid", axes=1)
     k = np.clip(np.argmax(c, axis=1), 1, lags.size - 2)
     r = np.arange(win.shape[0])
     a, b, cc = c[r, k - 1], c[r, k], c[r, k + 1]
