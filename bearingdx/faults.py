@@ -36,6 +36,7 @@ import functools
 import math
 import statistics
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -915,12 +916,7 @@ def identify_fault(
         c = c[(c > 0) & (c < fmax)]
         ci = np.rint(c / df).astype(int)
         nR = Rr.size
-        from scipy.ndimage import find_objects, label
-
-        lab, _ = label(Rr > t_skirt)
-        runs = find_objects(lab)
-        run_lo = np.array([-1] + [r[0].start for r in runs])  # by label; 0 = not a run
-        run_hi = np.array([-1] + [r[0].stop - 1 for r in runs])
+        lab, run_lo, run_hi = _skirt_runs(Rr)
         cap = np.ceil(slip * c / df).astype(int) + 2
         # intervals [s, e] to mask: +-2 bins around each line, and every skirt run touching
         # those bins, clipped to the line's slip window
@@ -940,6 +936,20 @@ def identify_fault(
         return np.cumsum(edges[:-1]) > 0
 
     t_skirt = 10 ** (detection_threshold_db(sideband_pfa, 1) / 10)
+    runs_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def _skirt_runs(Rr: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The runs of bins above the single-bin skirt threshold: each bin's run label
+        (1, 2, ... in frequency order; 0 outside a run) and each label's first and last bin
+        (index 0 unused). The faults of one spectrum share them."""
+        key = id(Rr)
+        if key not in runs_cache:
+            above = Rr > t_skirt
+            edge = np.diff(above.astype(np.int8), prepend=0, append=0)
+            starts, stops = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1)
+            lab = np.where(above, np.cumsum(edge[:-1] == 1), 0)
+            runs_cache[key] = (lab, np.r_[-1, starts], np.r_[-1, stops - 1])
+        return runs_cache[key]
 
     def mask_family(P: np.ndarray, res: dict[str, Any]) -> np.ndarray:
         """Replace the winner's harmonics and their +-1, +-2 modulation sidebands by the floor,
@@ -1326,21 +1336,26 @@ def diagnose(
 
     if band == "search":
         # the fast kurtogram too, for the record (reports show it) and for comparison: the
-        # band it would have chosen is listed next to the one the search keeps
-        kg = fast_kurtogram(x, fs, nlevel=tree_depth(), estimator=kurtogram_estimator)
+        # band it would have chosen is listed next to the one the search keeps. It runs in a
+        # thread beside the band search: its FFTs release the GIL the search's Python holds
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            kg_job = pool.submit(fast_kurtogram, x, fs, nlevel=tree_depth(),
+                                 estimator=kurtogram_estimator)
+            cands = [b for b in tree_bands(fs, min_bandwidth)
+                     if band_fmax is None or b[1] <= band_fmax + 1e-9]
+            pfa_band = pfa / len(cands)
+            spectra = envelope_spectra(x, fs, cands, squared=True,
+                                       max_freq=[max_freq_of(b) for b in cands],
+                                       spectrum=sfft.rfft(x))
+            first = []
+            for k, (b, es_b) in enumerate(zip(cands, spectra, strict=True)):
+                check_cancel(cancel)
+                report(progress, 0.45 + 0.4 * k / len(cands), f"band {b[0]:.0f}-{b[1]:.0f} Hz")
+                id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics,
+                                      pfa=pfa_band, **comb_opts)
+                first.append((b, es_b, id_b))
+            kg = kg_job.result()
         kg_sel = kg.best_band(min_bandwidth=min_bandwidth, fmax=band_fmax)
-        cands = [b for b in tree_bands(fs, min_bandwidth)
-                 if band_fmax is None or b[1] <= band_fmax + 1e-9]
-        pfa_band = pfa / len(cands)
-        spectra = envelope_spectra(x, fs, cands, squared=True,
-                                   max_freq=[max_freq_of(b) for b in cands], spectrum=sfft.rfft(x))
-        first = []
-        for k, (b, es_b) in enumerate(zip(cands, spectra, strict=True)):
-            check_cancel(cancel)
-            report(progress, 0.45 + 0.4 * k / len(cands), f"band {b[0]:.0f}-{b[1]:.0f} Hz")
-            id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics, pfa=pfa_band,
-                                  **comb_opts)
-            first.append((b, es_b, id_b))
         # combs established in any band (Bonferroni over the bands as well) are the record's
         # own periodicities: lines on them are judged against their teeth in every band
         known: dict[float, tuple[float, float]] = {}
