@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import math
 import statistics
 from collections.abc import Mapping, Sequence
@@ -1337,23 +1338,28 @@ def diagnose(
     if band == "search":
         # the fast kurtogram too, for the record (reports show it) and for comparison: the
         # band it would have chosen is listed next to the one the search keeps. It runs in a
-        # thread beside the band search: its FFTs release the GIL the search's Python holds
-        with ThreadPoolExecutor(max_workers=1) as pool:
+        # thread beside the band search, and so do the bands' SES, one tree level after the
+        # other: their FFTs release the GIL the search's Python holds
+        cands = [b for b in tree_bands(fs, min_bandwidth)
+                 if band_fmax is None or b[1] <= band_fmax + 1e-9]
+        pfa_band = pfa / len(cands)
+        X = sfft.rfft(x)
+        levels = [list(g) for _, g in itertools.groupby(cands, key=lambda b: b[1] - b[0])]
+        first = []
+        with ThreadPoolExecutor(max_workers=2) as pool:
             kg_job = pool.submit(fast_kurtogram, x, fs, nlevel=tree_depth(),
                                  estimator=kurtogram_estimator)
-            cands = [b for b in tree_bands(fs, min_bandwidth)
-                     if band_fmax is None or b[1] <= band_fmax + 1e-9]
-            pfa_band = pfa / len(cands)
-            spectra = envelope_spectra(x, fs, cands, squared=True,
-                                       max_freq=[max_freq_of(b) for b in cands],
-                                       spectrum=sfft.rfft(x))
-            first = []
-            for k, (b, es_b) in enumerate(zip(cands, spectra, strict=True)):
-                check_cancel(cancel)
-                report(progress, 0.45 + 0.4 * k / len(cands), f"band {b[0]:.0f}-{b[1]:.0f} Hz")
-                id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics,
-                                      pfa=pfa_band, **comb_opts)
-                first.append((b, es_b, id_b))
+            jobs = [pool.submit(envelope_spectra, x, fs, lv, squared=True,
+                                max_freq=[max_freq_of(b) for b in lv], spectrum=X)
+                    for lv in levels]
+            for lv, job in zip(levels, jobs, strict=True):
+                for b, es_b in zip(lv, job.result(), strict=True):
+                    check_cancel(cancel)
+                    report(progress, 0.45 + 0.4 * len(first) / len(cands),
+                           f"band {b[0]:.0f}-{b[1]:.0f} Hz")
+                    id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics,
+                                          pfa=pfa_band, **comb_opts)
+                    first.append((b, es_b, id_b))
             kg = kg_job.result()
         kg_sel = kg.best_band(min_bandwidth=min_bandwidth, fmax=band_fmax)
         # combs established in any band (Bonferroni over the bands as well) are the record's
