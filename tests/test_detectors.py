@@ -704,6 +704,47 @@ def test_an_earlier_lobe_that_is_the_entry_does_not_hide_another_bands_onset():
     assert got[0] == 0.1e-3 and got[3] and "another candidate band" not in got[4]
 
 
+def test_an_earlier_lobe_the_exit_band_does_not_show_is_not_the_impact():
+    # an impact starts its response in every band, the exit's resonance band included: a
+    # lobe of the timing band where the exit band's power stays below a quarter of its exit
+    # burst's (its amplitude below half) is not the impact's onset
+    from bearingdx.detectors.robust import exit_band_shows
+
+    tau = np.arange(-3e-3, 1e-3, 1e-5)
+    exit_burst = np.exp(-0.5 * (tau / 0.1e-3) ** 2)
+    early = np.exp(-0.5 * ((tau + 1e-3) / 0.1e-3) ** 2)
+    bw, period = 2000.0, 10e-3
+    for level, shown in ((0.02, False), (0.2, False), (0.3, True), (0.8, True)):
+        profile = exit_burst + level * early
+        assert exit_band_shows(profile, tau, -1e-3, 0.0, bw, period) is shown
+    # the exit burst itself is always shown
+    assert exit_band_shows(exit_burst, tau, 0.0, 0.0, bw, period)
+
+
+def test_model_record_whose_first_lobe_walk_leaves_the_exit_band_keeps_its_exit():
+    # a model record (4.11 mm, 1594 rpm, 48 kHz, 1.25 mm deep, 5.8 dB, an extra structural
+    # resonance): the 2-22.8 kHz timing band shows a lobe 0.95 ms before the re-contact,
+    # where the 2-4 kHz exit band's power is 2 % of the exit's. Walking back to it read the
+    # interval 1.61 ms for a true 2.49 ms (-33 % in length); the exit band does not show it,
+    # so the exit stays at the re-contact
+    import warnings
+
+    from bearingdx.defects import OuterRaceSpall
+    from bearingdx.detectors.synthetic import perturb
+    from bearingdx.simulate import OperatingPoint, simulate
+
+    rpm, fs, depth = 1594.0, 48000.0, 1.25e-3
+    ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = simulate(BEARING, OperatingPoint(rpm, 500.0, slip=0.015),
+                       OuterRaceSpall(4.11e-3, depth), fs=fs, duration=1.0, seed=7, snr_db=5.8)
+    x = perturb(sim.signal.channel(0), fs, "resonance", shaft_hz=rpm / 60, seed=7)
+    hits = get_detector("robust").detect(x, fs, ctx)
+    assert any("not shown by the exit band" in w for w in hits.warnings)
+    assert hits.dt_best == pytest.approx(sim.events.impulse_interval, rel=0.05)
+
+
 def test_passes_hit_by_unrelated_bursts_are_left_out_and_do_not_bias_the_interval():
     # three bursts 40 x the record's rms (an unrelated impact, a cable knock) land in three
     # passes: those passes' windows carry far more energy than the others, so they are left

@@ -1262,6 +1262,28 @@ def _earlier_exit_lobe(timing: _ExitTiming | None, overridden: bool,
     return out
 
 
+def exit_band_shows(avg_x: np.ndarray, tau: np.ndarray, onset: float, tau_c: float,
+                    bandwidth: float, period: float) -> bool:
+    """Whether the exit band's average power profile ``avg_x`` (on lags ``tau``, s) shows a
+    burst at ``onset`` (s): within -1/2 .. +1 of its envelope resolution 1 / ``bandwidth``
+    (Hz) of it, the power reaches a quarter of the exit burst's (``tau_c`` - 1/bandwidth ..
+    ``tau_c`` + 0.05 ``period``) - its amplitude half, the lobe rule of
+    :func:`first_lobe_of_burst`.
+
+    An impact starts its response in every band at once, the exit's resonance band
+    included, where it rings most; an earlier lobe of a wider timing band that the exit band
+    does not show is another event (the trailing-edge kink, or a resonance of the
+    structure above the exit band), not the impact's onset (model record s117 #7: the
+    first-lobe walk went 0.95 ms earlier, to where the exit band's power was 2 % of the
+    exit's: -33 %)."""
+    res = 1.0 / bandwidth
+    at = (tau >= onset - 0.5 * res) & (tau <= onset + res)
+    ex = (tau >= tau_c - res) & (tau <= tau_c + 0.05 * period)
+    if not (at.any() and ex.any()):
+        return True
+    return bool(avg_x[at].max() >= 0.25 * avg_x[ex].max())
+
+
 def _first_lobe_onset(pw_t: np.ndarray, timing: _ExitTiming, grid: _Grid, period: float,
                       fs: float, threshold: float) -> float | None:
     """Onset (s, same alignment as ``timing``) of the first lobe of the exit's burst in the
@@ -1595,6 +1617,8 @@ class RobustDetector(DetectorBase):
         # 5. entry; the exit's first lobe when it starts clearly after the entry
         earlier = _earlier_exit_lobe(timing, overridden, onsets, keep, grid, T, fs, thr, how,
                                      smooth)
+        shown = [c for c in earlier if exit_band_shows(avg_x, grid.tau, c[0], tau_c,
+                                                       band_x[1] - band_x[0], T)]
         t_exit = t_exit + tau_c
         grid = grid.shifted(tau_c)
         rise = 2.0 / (band_e[1] - band_e[0])
@@ -1604,7 +1628,13 @@ class RobustDetector(DetectorBase):
         # shifts) and whether they walk back to the first lobe
         win_w = timing.window if timing is not None else EXIT_WINDOW
         moved_first = False
-        move = _first_lobe_move(earlier, timing, tau_c, tau_a, rise)
+        move = _first_lobe_move(shown, timing, tau_c, tau_a, rise)
+        unshown = _first_lobe_move(earlier, timing, tau_c, tau_a, rise)
+        if unshown is not None and (move is None or move[0] != unshown[0]):
+            warnings.append(f"an earlier lobe {-unshown[1] * 1e3:.3g} ms before the exit onset "
+                            "in the timing band is not shown by the exit band "
+                            f"{band_x[0]:.0f}-{band_x[1]:.0f} Hz: not taken as the impact's "
+                            "onset")
         if move is not None:
             tau_c, shift, win_w, moved_first, note = move
             warnings.append(note)
