@@ -855,6 +855,22 @@ MAX_RELATIVE_UNCERTAINTY = 0.25
 CALIBRATION_SLOPE_BAND = (0.5, 4.0)
 
 
+def _unsized_neighbours(curve: CalibrationCurve, length: float | None
+                        ) -> tuple[float, float] | None:
+    """The simulated sizes (m) next to ``length`` (m) on either side when the calibration
+    kept no point at either of them (NaN: every run refused, off its kinematics, or breaking
+    the rise of dt with L), else None."""
+    if length is None:
+        return None
+    below = curve.lengths[curve.lengths <= length]
+    above = curve.lengths[curve.lengths > length]
+    if not (below.size and above.size):
+        return None
+    lo, hi = float(below.max()), float(above.min())
+    unsized = [not np.isfinite(curve.dt[curve.lengths == v]).any() for v in (lo, hi)]
+    return (lo, hi) if all(unsized) else None
+
+
 def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
                     speed_uncertainty: float | None = None, *, depth: float | None = None,
                     ball_radius: float | None = None, dt_scatter: float | None = None,
@@ -886,8 +902,10 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
       one is steeper (the detector switched events between two simulated sizes), the
       calibration says nothing and ``geometric`` is kept.
     * outside: a measured dt longer than every simulated size gives (beyond the replicate
-      scatter) is not explained by the model: not resolvable; otherwise, outside the
-      curve, ``geometric`` is kept.
+      scatter) is not explained by the model: not resolvable. So is one whose geometric size
+      lies between two simulated sizes at which the calibration kept no point (every
+      simulated run refused or a failed detection: the detector does not measure spalls of
+      that size at these conditions). Otherwise, outside the curve, ``geometric`` is kept.
     * precision: a calibrated 1-sigma uncertainty above ``max_relative_uncertainty`` of the
       size: not resolvable (the record does not pin the size).
 
@@ -924,6 +942,15 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
                              if margin else "")
                           + "): the model does not explain the record (model calibration did "
                           "not bracket the measured interval)")
+        gap = _unsized_neighbours(curve, geometric.length)
+        if gap is not None:
+            return refuse(f"the detector measured none of the simulated records next to "
+                          f"the geometric {geometric.length * 1e3:.3g} mm (at "
+                          f"{gap[0] * 1e3:.3g} and {gap[1] * 1e3:.3g} mm every simulated run "
+                          "was refused or left out as a failed detection): at this record's "
+                          "conditions it does not measure spalls of that size, so the model "
+                          "does not confirm the measured interval (model calibration did not "
+                          "bracket the measured interval)")
         return keep_geometric("model calibration did not bracket the measured interval; "
                               "geometric size kept")
     notes = geometric.notes

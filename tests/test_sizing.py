@@ -461,6 +461,26 @@ def test_interval_longer_than_the_model_gives_is_not_sized():
     assert cal2.method == "geometric" and cal2.resolvable
 
 
+def test_size_between_simulated_sizes_the_detector_did_not_measure_is_not_sized():
+    # the simulated records of this record's conditions at 1.0 and 1.8 mm were all refused
+    # (or failed): the detector does not measure spalls of that size here, so a geometric
+    # 1.3 mm from the record is not confirmed by the model. Campaign records in that
+    # situation were > 10 % off in 6 of 13 cases (geometric kept before)
+    from bearingdx.sizing import CalibrationCurve
+
+    Lg = np.array([0.5, 1.0, 1.8, 3.3, 6.0]) * 1e-3
+    d = np.array([_bridged_dt(v) for v in Lg])
+    d[:3] = np.nan
+    geo = _geo_for(1.3e-3)
+    cal = size_calibrated(geo, CalibrationCurve(Lg, d, "x"), _FS_C, bearing=B)
+    assert not cal.resolvable and cal.length is None
+    assert any("measured none of the simulated records next to" in n for n in cal.notes)
+    # one measured neighbour (1.8 mm sized): below the curve, the geometric size is kept
+    d[2] = _bridged_dt(1.8e-3)
+    cal = size_calibrated(geo, CalibrationCurve(Lg, d, "x"), _FS_C, bearing=B)
+    assert cal.resolvable and cal.method == "geometric" and cal.length == geo.length
+
+
 def test_calibration_floor_points_near_the_measured_dt_make_it_ambiguous():
     # a rising piece gives a clean local solution at 1.2 mm, but the simulated 0.3 and 0.6 mm
     # runs (a detector floor, non-monotone) gave the measured dt too, within its 2 sigma:
