@@ -38,6 +38,24 @@ def _nearest(true, det):
     return np.where(np.abs(right - det) < np.abs(left - det), right, left)
 
 
+def _model_record(length, rpm, fs, depth, snr, seed, slip=0.0, end_speed=None):
+    """A 1 s record of our model (outer-race spall ``length`` m, ``depth`` m, 500 N) at
+    ``rpm``, ``fs`` Hz and ``snr`` dB; ``end_speed`` (e.g. 0.995) ramps the speed to that
+    fraction of ``rpm`` over the record. Returns the simulation (signal and events)."""
+    import warnings
+
+    from bearingdx.defects import OuterRaceSpall
+    from bearingdx.simulate import OperatingPoint, simulate
+
+    profile = None if end_speed is None else ((0.0, 1.0), (rpm, rpm * end_speed))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return simulate(BEARING, OperatingPoint(rpm, 500.0, slip=slip, rpm_profile=profile),
+                        OuterRaceSpall(length, depth), fs=fs, duration=1.0, seed=seed,
+                        snr_db=snr)
+
+
+
 CASES = [  # fs, rpm, dt (s), snr dB
     (48000, 1000, 0.5e-3, 20),
     (48000, 1000, 0.5e-3, 0),
@@ -727,18 +745,11 @@ def test_model_record_whose_first_lobe_walk_leaves_the_exit_band_keeps_its_exit(
     # where the 2-4 kHz exit band's power is 2 % of the exit's. Walking back to it read the
     # interval 1.61 ms for a true 2.49 ms (-33 % in length); the exit band does not show it,
     # so the exit stays at the re-contact
-    import warnings
-
-    from bearingdx.defects import OuterRaceSpall
     from bearingdx.detectors.synthetic import perturb
-    from bearingdx.simulate import OperatingPoint, simulate
 
     rpm, fs, depth = 1594.0, 48000.0, 1.25e-3
     ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(BEARING, OperatingPoint(rpm, 500.0, slip=0.015),
-                       OuterRaceSpall(4.11e-3, depth), fs=fs, duration=1.0, seed=7, snr_db=5.8)
+    sim = _model_record(4.11e-3, rpm, fs, depth, 5.8, seed=7, slip=0.015)
     x = perturb(sim.signal.channel(0), fs, "resonance", shaft_hz=rpm / 60, seed=7)
     hits = get_detector("robust").detect(x, fs, ctx)
     assert any("not shown by the exit band" in w for w in hits.warnings)
@@ -827,17 +838,8 @@ def test_model_record_whose_bands_time_different_exit_lobes_is_not_sized():
     # -0.5 %): its exit response beats every ~0.7 ms; the widest timing bands put the exit
     # onset on the lobe 0.5 ms after re-contact, 512-8192 Hz on the re-contact itself. Before
     # the conflict was a refusal the interval read 3.33 ms against the true 2.55 ms (+30 %)
-    import warnings
-
-    from bearingdx.defects import OuterRaceSpall
-    from bearingdx.simulate import OperatingPoint, simulate
-
     rpm, fs, depth = 631.0, 51200.0, 1.25e-3
-    op = OperatingPoint(rpm, 500.0, slip=0.02, rpm_profile=((0.0, 1.0), (rpm, rpm * 0.995)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(BEARING, op, OuterRaceSpall(1.86e-3, depth), fs=fs, duration=1.0,
-                       seed=9, snr_db=8.4)
+    sim = _model_record(1.86e-3, rpm, fs, depth, 8.4, seed=9, slip=0.02, end_speed=0.995)
     ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
     hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
     assert "the exit onset is ambiguous" in hits.extra["exit_rejected_reason"]
@@ -852,19 +854,10 @@ def test_model_record_whose_impact_the_entry_ringing_masks_is_not_sized():
     # rises one lobe (~0.44 ms) late and the interval read +54 % (1.68 ms against the true
     # 1.09 ms); its linear-prediction residual, where the free ringing is predicted away,
     # rises at the re-contact. At 15 dB the first lobe stands clear: both agree, it is sized
-    import warnings
-
-    from bearingdx.defects import OuterRaceSpall
-    from bearingdx.simulate import OperatingPoint, simulate
-
     rpm, fs, depth = 1588.0, 25600.0, 1.25e-3
-    op = OperatingPoint(rpm, 500.0, slip=0.013, rpm_profile=((0.0, 1.0), (rpm, rpm * 0.995)))
     ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
     for snr in (4.2, 15.0):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sim = simulate(BEARING, op, OuterRaceSpall(1.99e-3, depth), fs=fs, duration=1.0,
-                           seed=3, snr_db=snr)
+        sim = _model_record(1.99e-3, rpm, fs, depth, snr, seed=3, slip=0.013, end_speed=0.995)
         hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
         if snr < 10:
             assert math.isnan(hits.dt_best)
@@ -881,17 +874,9 @@ def test_model_record_whose_passes_peak_on_different_bursts_is_not_sized_wrongly
     # averaged into copies 1.3-1.9 ms before the true one, and the first rise read 2.23 ms
     # for a true 0.61 ms interval (+154 % in length). Realigned onto the burst the other
     # passes show, the profile has one entry; what is left is refused, not sized.
-    import warnings
-
-    from bearingdx.defects import OuterRaceSpall
-    from bearingdx.simulate import OperatingPoint, simulate
-
     rpm, fs, depth = 1672.0, 20000.0, 0.1e-3
     ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(BEARING, OperatingPoint(rpm, 500.0, slip=0.0),
-                       OuterRaceSpall(1.32e-3, depth), fs=fs, duration=1.0, seed=10, snr_db=11.0)
+    sim = _model_record(1.32e-3, rpm, fs, depth, 11.0, seed=10)
     hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
     assert any("realigned onto the exit burst" in w for w in hits.warnings)
     true_dt = sim.events.impulse_interval
@@ -911,16 +896,8 @@ def test_model_record_with_a_handful_of_per_pass_intervals_is_not_sized():
     # a model record at 1.7 dB (2.04 mm, 1461 rpm, 51.2 kHz, 0.1 mm deep): 10 of ~87 passes
     # give an exit pick, 6 of them an entry too; the halves read 1.94 and 1.42 ms. Before the
     # per-pass interval count was checked the interval read 1.83 ms against the true 1.23 ms
-    import warnings
-
-    from bearingdx.defects import OuterRaceSpall
-    from bearingdx.simulate import OperatingPoint, simulate
-
     rpm, fs, depth = 1461.0, 51200.0, 0.1e-3
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(BEARING, OperatingPoint(rpm, 500.0, slip=0.019),
-                       OuterRaceSpall(2.04e-3, depth), fs=fs, duration=1.0, seed=0, snr_db=1.7)
+    sim = _model_record(2.04e-3, rpm, fs, depth, 1.7, seed=0, slip=0.019)
     ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
     hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
     assert "per-pass intervals" in hits.extra["exit_rejected_reason"]
