@@ -710,15 +710,15 @@ def test_an_earlier_lobe_that_is_the_entry_does_not_hide_another_bands_onset():
     tau_a, rise = -3.9e-3, 0.57e-3  # entry relative to the exit onset at tau_c
     walk_to_entry = (0.7e-3 - 3.85e-3, None)  # 0.05 ms after the entry: its lobe
     cross = (0.0, (-0.01, 0.01))  # the impact, 0.7 ms before the timed onset
-    got = _first_lobe_move([walk_to_entry, cross], timing, 0.7e-3, tau_a, rise)
+    got, _ = _first_lobe_move([walk_to_entry, cross], timing, 0.7e-3, tau_a, rise)
     assert got is not None
     onset, shift, window, moved, note = got
     assert onset == 0.0 and shift == pytest.approx(-0.7e-3)
     assert window == cross[1] and not moved and "another candidate band" in note
     # alone, the entry's lobe moves nothing; a valid first lobe is taken before the cross
-    assert _first_lobe_move([walk_to_entry], timing, 0.7e-3, tau_a, rise) is None
+    assert _first_lobe_move([walk_to_entry], timing, 0.7e-3, tau_a, rise)[0] is None
     first = (0.1e-3, None)
-    got = _first_lobe_move([first, cross], timing, 0.7e-3, tau_a, rise)
+    got, _ = _first_lobe_move([first, cross], timing, 0.7e-3, tau_a, rise)
     assert got[0] == 0.1e-3 and got[3] and "another candidate band" not in got[4]
 
 

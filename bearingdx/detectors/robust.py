@@ -63,6 +63,7 @@ re-contact): docs/diagnosis.md, "Entry/exit detection and sizing".
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -1328,25 +1329,36 @@ def _cross_band_onset(pw_t: np.ndarray, timing: _ExitTiming,
 
 
 def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
-                     timing: _ExitTiming | None, tau_c: float, tau_a: float, rise: float
-                     ) -> tuple[float, float, tuple[float, float], bool, str] | None:
+                     timing: _ExitTiming | None, tau_c: float, tau_a: float, rise: float,
+                     shown: Callable[[float], bool] | None = None
+                     ) -> tuple[tuple[float, float, tuple[float, float], bool, str] | None,
+                                list[str]]:
     """Whether the exit onset moves to an earlier lobe: the first of the ``candidates``
     (:func:`_earlier_exit_lobe`: onset s, relative to the alignment before the shifts, and
     its cross-band search window in periods or None) that starts more than the entry's rise
-    time ``rise`` (s) after the entry ``tau_a`` (s, relative to the exit ``tau_c``).
+    time ``rise`` (s) after the entry ``tau_a`` (s, relative to the exit ``tau_c``) and that
+    the exit band ``shown`` (a test of the onset, :func:`exit_band_shows`; all when None).
     Returns (the new onset, the shift (s, negative: earlier), the halves' exit search
     window (periods, before the shifts: the full record's for the first lobe, the
     cross-band one otherwise), whether the halves walk back to the first lobe too, the
-    warning) when it moves, else None."""
+    warning) when it moves, else None; and the warning when the first candidate after the
+    entry was dropped because the exit band does not show it."""
+    notes: list[str] = []
     if timing is None or not math.isfinite(tau_a):
-        return None
+        return None, notes
     for first, cross in candidates:
         if not first - tau_c > tau_a + rise:
             continue
         # the earlier lobe starts more than the entry's own rise time (2 / B of the
         # entry band) after the entry: it is not the entry's lobe but the first lobe of
-        # the exit's response, whose onset is the impact
+        # the exit's response, whose onset is the impact - if the exit band shows it
         shift = first - tau_c
+        if shown is not None and not shown(first):
+            if not notes:
+                notes.append(f"an earlier lobe {-shift * 1e3:.3g} ms before the exit onset in "
+                             "the timing band is not shown by the exit band: not taken as "
+                             "the impact's onset")
+            continue
         note = (f"exit onset moved {-shift * 1e3:.3g} ms earlier, to the first lobe "
                 "of the exit's response (its largest lobe comes later: modes "
                 "ringing up after the impact)"
@@ -1354,11 +1366,11 @@ def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
         if cross is not None:
             # relative to the alignment before the shifts: the halves' window below
             # subtracts the total shift (tau_c)
-            return first, shift, cross, False, note
+            return (first, shift, cross, False, note), notes
         # the halves search where the full record did (relative to the alignment before
         # the shifts, like the cross-band window) and walk back to the first lobe alike
-        return first, shift, timing.window, True, note
-    return None
+        return (first, shift, timing.window, True, note), notes
+    return None, notes
 
 
 #: Significance (combined standard errors) beyond which the exit onsets timed on the signal
@@ -1617,8 +1629,7 @@ class RobustDetector(DetectorBase):
         # 5. entry; the exit's first lobe when it starts clearly after the entry
         earlier = _earlier_exit_lobe(timing, overridden, onsets, keep, grid, T, fs, thr, how,
                                      smooth)
-        shown = [c for c in earlier if exit_band_shows(avg_x, grid.tau, c[0], tau_c,
-                                                       band_x[1] - band_x[0], T)]
+        tau0 = grid.tau  # the lags before the shift, on which the candidates are timed
         t_exit = t_exit + tau_c
         grid = grid.shifted(tau_c)
         rise = 2.0 / (band_e[1] - band_e[0])
@@ -1628,13 +1639,10 @@ class RobustDetector(DetectorBase):
         # shifts) and whether they walk back to the first lobe
         win_w = timing.window if timing is not None else EXIT_WINDOW
         moved_first = False
-        move = _first_lobe_move(shown, timing, tau_c, tau_a, rise)
-        unshown = _first_lobe_move(earlier, timing, tau_c, tau_a, rise)
-        if unshown is not None and (move is None or move[0] != unshown[0]):
-            warnings.append(f"an earlier lobe {-unshown[1] * 1e3:.3g} ms before the exit onset "
-                            "in the timing band is not shown by the exit band "
-                            f"{band_x[0]:.0f}-{band_x[1]:.0f} Hz: not taken as the impact's "
-                            "onset")
+        move, notes = _first_lobe_move(
+            earlier, timing, tau_c, tau_a, rise,
+            lambda t: exit_band_shows(avg_x, tau0, t, tau_c, band_x[1] - band_x[0], T))
+        warnings += [f"{n} ({band_x[0]:.0f}-{band_x[1]:.0f} Hz)" for n in notes]
         if move is not None:
             tau_c, shift, win_w, moved_first, note = move
             warnings.append(note)
