@@ -756,6 +756,34 @@ def test_model_record_whose_first_lobe_walk_leaves_the_exit_band_keeps_its_exit(
     assert hits.dt_best == pytest.approx(sim.events.impulse_interval, rel=0.05)
 
 
+def test_entry_half_height_is_that_of_the_lobe_not_of_its_flank():
+    # a weak forerunner (amplitude 1.7 at -2.2 ms) crosses the detection level first; the
+    # entry lobe (amplitude 7, Gaussian sigma 0.35 ms, at -1.05 ms) is still rising when the
+    # rise window (0.8 ms from the crossing) ends. Its half height lies at
+    # -1.05 - 0.35 sqrt(2 ln 2) = -1.462 ms; half the window-end flank would be ~-1.8 ms
+    from bearingdx.detectors.robust import entry_onset
+
+    tau = np.arange(-6.4e-3, 1.5e-3, 1e-6)
+    amp = (1.7 * np.exp(-0.5 * ((tau + 2.2e-3) / 0.1e-3) ** 2)
+           + 7.0 * np.exp(-0.5 * ((tau + 1.05e-3) / 0.35e-3) ** 2)
+           + 13.0 * np.exp(-0.5 * ((tau - 0.25e-3) / 0.2e-3) ** 2))
+    tau_a, _ = entry_onset(amp**2, tau, 0.5, 0.8e-3, base_stop=-4.6e-3,
+                           search_start=-4.6e-3)
+    assert tau_a == pytest.approx(-1.05e-3 - 0.35e-3 * math.sqrt(2 * math.log(2)), abs=0.02e-3)
+
+
+def test_model_record_with_a_forerunner_before_the_entry_lobe():
+    # a model record (2.26 mm, 1475 rpm, 25.6 kHz, 7 dB, speed falling 0.5 %): in the
+    # 0.7-3.2 kHz entry band a weak bump 0.8 ms before the entry lobe crossed the detection
+    # level first, and the half height of the lobe's flank at the end of the rise window
+    # read the interval 1.71 ms for a true 1.37 ms (+25 %)
+    rpm, fs, depth = 1475.0, 25600.0, 0.28e-3
+    ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
+    sim = _model_record(2.26e-3, rpm, fs, depth, 7.0, seed=3, slip=0.018, end_speed=0.995)
+    hits = get_detector("robust").detect(sim.signal.channel(0), fs, ctx)
+    assert hits.dt_best == pytest.approx(sim.events.impulse_interval, rel=0.05)
+
+
 def test_passes_hit_by_unrelated_bursts_are_left_out_and_do_not_bias_the_interval():
     # three bursts 40 x the record's rms (an unrelated impact, a cable knock) land in three
     # passes: those passes' windows carry far more energy than the others, so they are left

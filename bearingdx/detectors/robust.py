@@ -400,8 +400,10 @@ def entry_onset(pw: np.ndarray, tau: np.ndarray, threshold: float, rise: float,
     fluctuates symmetrically about zero there. The entry is the first rise after
     ``search_start`` above ``n_sigma`` robust sigmas of the pre-entry baseline
     (tau <= ``base_stop``); its instant is the half-height point (``threshold``) of the
-    *amplitude* sqrt(pw) between zero and the local maximum within ``rise`` s. Returns
-    (NaN, 0) when no rise is found.
+    *amplitude* sqrt(pw) between zero and the local maximum within ``rise`` s - or, when
+    the profile still rises at the end of that window (the first crossing was a weak
+    forerunner of the lobe), the lobe's own first maximum, if it comes more than
+    ``rise`` / 2 before the exit. Returns (NaN, 0) when no rise is found.
     """
     step = tau[1] - tau[0]
     _, sig = robust_floor(pw[tau <= base_stop])
@@ -419,6 +421,15 @@ def entry_onset(pw: np.ndarray, tau: np.ndarray, threshold: float, rise: float,
     i_c = i_s + int(up[0])
     i_p_end = min(i_c + max(2, int(rise / step)), i_0)
     i_p = i_c + int(np.argmax(pw[i_c:i_p_end + 1]))
+    i_clear = int(np.searchsorted(tau, -0.5 * rise))
+    if i_p == i_p_end < i_clear:
+        # still rising at the end of the rise window (the crossing was on a weak forerunner
+        # of the lobe): the reference is the lobe's own maximum - half the height of a flank
+        # is not the lobe's half height - when it has one clear of the exit's own rise
+        # (1/B of the band before the exit, B = 2 / rise)
+        falls = np.flatnonzero(np.diff(pw[i_p:i_clear + 1]) < 0)
+        if falls.size:
+            i_p += int(falls[0])
     amp = np.sqrt(np.maximum(pw, 0.0))
     idx = rising_crossing(amp, threshold * amp[i_p], i_s, i_p)
     if not math.isfinite(idx):
