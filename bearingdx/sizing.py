@@ -245,6 +245,7 @@ def size_from_interval(
     regime: RegimeChoice = "auto",
     dt_stderr: float | None = None,
     dt_spread: float | None = None,
+    dt_systematic: float | None = None,
     speed_uncertainty: float | None = None,
     min_resolvable_samples: float = MIN_RESOLVABLE_SAMPLES,
     resolved: bool = True,
@@ -274,6 +275,10 @@ def size_from_interval(
         Standard error of dt (s): pass spread / sqrt(n) or the detector's own.
     dt_spread : float, optional
         Pass-to-pass standard deviation of dt (s), reported as a length spread.
+    dt_systematic : float, optional
+        1-sigma uncertainty of dt (s) that more passes do not reduce (the detector's onset
+        rule, :attr:`~bearingdx.detectors.Detections.dt_systematic`): the component
+        ``onset``.
     speed_uncertainty : float, optional
         Relative 1-sigma uncertainty of omega_c; default 0.2 % with a measured BPFO (line
         interpolation) and 1 % from the rpm alone (unknown slip of 1-3 %, Randall & Antoni).
@@ -354,6 +359,8 @@ def size_from_interval(
         "sampling": abs(dldt) / (fs * math.sqrt(6.0)),
         "speed": abs(dldt) * dt * speed_uncertainty,  # L depends on omega_c dt
     }
+    if dt_systematic is not None and math.isfinite(dt_systematic):
+        comp["onset"] = abs(dldt) * dt_systematic
     if used == "contact-loss" and exit_def is not None and exit_def.radial_load is not None:
         comp.update(_exit_model_components(dt, omega_c, bearing, depth, exit_def))
     unc = math.sqrt(sum(v * v for v in comp.values()))
@@ -399,6 +406,7 @@ def size_detections(detections: Any, **kwargs: Any) -> SpallSize:
     dt = detections.dt_best
     return size_from_interval(dt, dt_stderr=detections.dt_standard_error,
                               dt_spread=detections.dt_std,
+                              dt_systematic=getattr(detections, "dt_systematic", None),
                               resolved=math.isfinite(dt), **kwargs)
 
 

@@ -90,7 +90,8 @@ def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offse
                impulse_ratio=hits.extra.get("impulse_ratio"))
     out.update(per_pass_truth(hits, ev))
     out.update(dt_s=hits.dt_best, geo_mm=geo.length and geo.length * 1e3,
-               regime=geo.regime, resolvable=geo.resolvable,
+               geo_unc_mm=geo.uncertainty and geo.uncertainty * 1e3, regime=geo.regime,
+               resolvable=geo.resolvable,
                geo_err_pct=(geo.length / L - 1) * 100 if geo.length else None)
     if calibrate and geo.resolvable:
         fixed = det.__class__(exit_band=hits.parameters["exit_band"],
@@ -191,10 +192,10 @@ def summarise(rows: list[dict], key: str) -> dict:
 def pool(paths: list[str]) -> dict:
     """Pooled summary of the ``--json`` files of several runs (one run = one seed's cases):
     the calibrated and geometric errors over all rows, the runs that meet the issue's
-    target (calibrated median <= 3 % and max <= 10 %), the calibrated 1-sigma uncertainty's
-    coverage of the truth within 1 / 2 / 3 sigma, the sized cases > 10 % off (``run`` its
-    file, ``seed`` the case's simulation seed, i.e. its index in the run) and the reasons of
-    the cases not sized (their first 60 characters, numbers as #)."""
+    target (calibrated median <= 3 % and max <= 10 %), the calibrated and the geometric
+    1-sigma uncertainties' coverage of the truth within 1 / 2 / 3 sigma, the sized cases
+    > 10 % off (``run`` its file, ``seed`` the case's simulation seed, i.e. its index in the
+    run) and the reasons of the cases not sized (their first 60 characters, numbers as #)."""
     rows, per_run = [], {}
     for path in paths:
         with open(path) as fh:
@@ -203,8 +204,11 @@ def pool(paths: list[str]) -> dict:
         cal = summarise(run, "cal_err_pct")
         per_run[path] = bool(cal["n"]) and (cal["median_abs_pct"] <= 3
                                             and cal["max_abs_pct"] <= 10)
-    z = np.array([abs(r["cal_mm"] - r["length_mm"]) / r["cal_unc_mm"] for r in rows
-                  if r.get("cal_mm") and r.get("cal_unc_mm")])
+    def coverage(key: str) -> list[float] | None:
+        z = np.array([abs(r[key] - r["length_mm"]) / r[key.replace("_mm", "_unc_mm")]
+                      for r in rows if r.get(key) and r.get(key.replace("_mm", "_unc_mm"))])
+        return [float(np.mean(z <= k)) for k in (1, 2, 3)] if z.size else None
+
     reasons = Counter(re.sub(r"\d[\d.]*", "#", r.get("not_sized_reason") or r.get("error")
                              or "calibration")[:60]
                       for r in rows if r.get("cal_err_pct") is None)
@@ -212,8 +216,8 @@ def pool(paths: list[str]) -> dict:
             "calibrated": summarise(rows, "cal_err_pct"),
             "runs_in_target": f"{sum(per_run.values())} of {len(per_run)}",
             "runs_failing_target": [p for p, ok in per_run.items() if not ok],
-            "coverage_1_2_3_sigma": [float(np.mean(z <= k)) for k in (1, 2, 3)] if z.size
-            else None,
+            "coverage_1_2_3_sigma": coverage("cal_mm"),
+            "geometric_coverage_1_2_3_sigma": coverage("geo_mm"),
             "sized_over_10_pct": [{k: r.get(k) for k in ("run", "seed", "length_mm", "rpm",
                                                          "fs", "snr_db", "depth_mm",
                                                          "perturbation", "geo_err_pct",

@@ -80,6 +80,48 @@ def test_robust_interval_against_known_times(fs, rpm, dt, snr):
     assert np.std(err) < (1.5 if snr <= 5 else 0.5)
 
 
+def test_onset_lead_of_a_band_limited_envelope():
+    # an ideal (untapered) band's analytic impulse response has the envelope |sinc(B t)|: its
+    # half-height precedes the impulse by x0 / B with sinc(x0) = 1/2, its 0.3-height by the
+    # root of sinc(x) = 0.3 - references independent of the band filter's code
+    from scipy.optimize import brentq
+
+    from bearingdx.detectors._dsp import analytic_band, onset_lead, rising_crossing
+
+    for thr in (0.5, 0.3):
+        x0 = brentq(lambda v, t=thr: np.sinc(v) - t, 1e-6, 1.0)
+        for band in ((700.0, 3200.0), (1250.0, 12160.0)):
+            b = band[1] - band[0]
+            assert onset_lead(band, thr, taper=0.0) == pytest.approx(x0 / b, rel=0.01)
+            # the tapered filter the detectors use leads by a little less
+            assert 0.9 * x0 / b < onset_lead(band, thr) < x0 / b
+    # the other end of the range: a sustained event (a tone switched on at t0) is read at t0
+    fs, t0 = 48000.0, 0.25
+    t = np.arange(int(0.5 * fs)) / fs
+    tone = np.where(t >= t0, np.sin(2 * np.pi * 2000.0 * t), 0.0)
+    env = np.abs(analytic_band(tone, fs, 700.0, 3200.0))
+    i_top = int(0.3 * fs)
+    i_half = rising_crossing(env, 0.5 * env[i_top], int(0.2 * fs), i_top)
+    assert i_half / fs == pytest.approx(t0, abs=2.0 / fs)
+
+
+def test_robust_reports_the_band_limit_ambiguity_of_its_onsets():
+    # both onsets are half heights in their bands; the interval's systematic uncertainty is
+    # the two leads, each uniform over [-lead, 0], combined; sizing carries it as "onset"
+    from bearingdx.detectors._dsp import onset_lead
+
+    fs, rpm, dt = 48000, 1000, 0.5e-3
+    ctx = _ctx(rpm, fs)
+    s = double_impact_signal(fs, 2.0, ctx.fault_period, dt, snr_db=10, seed=3, jitter=0.005)
+    det = get_detector("robust").detect(s.signal, fs, ctx)
+    p = det.parameters
+    lead_e, lead_c = onset_lead(p["entry_band"]), onset_lead(p["exit_timing_band"])
+    assert det.dt_systematic == pytest.approx(math.hypot(lead_e, lead_c) / math.sqrt(12))
+    assert det.to_dict()["dt_systematic_s"] == det.dt_systematic
+    size = size_detections(det, bearing=BEARING, fs=fs, rpm=rpm, depth=1.25e-3)
+    assert size.components["onset"] > 0
+
+
 @pytest.mark.parametrize("perturb", [
     {"second_resonance_hz": 6000.0},
     {"drift": 0.005},

@@ -77,6 +77,12 @@ def test_uncertainty_components():
     assert s.components["sampling"] == pytest.approx(dldt / (fs * math.sqrt(6)), rel=1e-4)
     assert s.components["speed"] == pytest.approx(dldt * dt * 0.01, rel=1e-4)
     assert s.uncertainty == pytest.approx(math.sqrt(sum(v * v for v in s.components.values())))
+    assert "onset" not in s.components
+    # a detector's systematic dt uncertainty (its onset rule) is one more component
+    s2 = size_from_interval(dt, bearing=B, fs=fs, rpm=rpm, depth=1.25e-3, dt_stderr=10e-6,
+                            speed_uncertainty=0.01, dt_systematic=40e-6)
+    assert s2.components["onset"] == pytest.approx(dldt * 40e-6, rel=1e-4)
+    assert s2.uncertainty == pytest.approx(math.hypot(s.uncertainty, dldt * 40e-6), rel=1e-4)
 
 
 def test_below_resolution_reports_the_bound_not_a_number():

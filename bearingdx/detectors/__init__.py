@@ -5,6 +5,7 @@
 >>> hits = det.detect(x, fs, DetectionContext.create(bearing, rpm))   # doctest: +SKIP
 """
 
+from ._dsp import onset_lead
 from .base import (
     DetectionContext,
     Detections,
@@ -26,5 +27,5 @@ from .registry import (
 __all__ = [
     "DEFAULT_DETECTOR", "ENTRY_POINT_GROUP", "DetectionContext", "Detections", "Detector",
     "DetectorBase", "Parameter", "Registry", "default_registry", "discover", "get_detector",
-    "resolve_parameters", "user_plugin_dir",
+    "onset_lead", "resolve_parameters", "user_plugin_dir",
 ]

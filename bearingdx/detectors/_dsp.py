@@ -12,6 +12,7 @@ from scipy import fft as sfft
 from scipy import signal as ss
 
 from ..envelope import band_analytic
+from ..errors import ParameterError
 
 
 def analytic_band(x: np.ndarray, fs: float, low: float, high: float,
@@ -68,6 +69,32 @@ class BandRecord:
             w[0] = gain[0]
             y[r, :npos] = self.spectrum * w
         return sfft.ifft(y, axis=-1, workers=workers)[:, :self.n]
+
+
+def onset_lead(band: tuple[float, float], threshold: float = 0.5, taper: float = 0.15
+               ) -> float:
+    """How early (s) the ``threshold`` rising crossing of the amplitude envelope in ``band``
+    (Hz, :func:`analytic_band` with ``taper``) reads an impulse.
+
+    The band filter is zero-phase: it spreads an event symmetrically about its instant, so
+    an impulse's envelope (the filter's own, peaking at the impulse) reaches half its peak
+    ~0.59/B before it (B the band width; 0.603/B for an ideal band, sinc(0.603) = 1/2). A
+    sustained event (a step of the envelope: ringing that lasts longer than 1/B) is read at
+    its instant. A real event lies between the two, so a half-height onset carries a bias in
+    [-lead, 0] that the record cannot tell; its standard uncertainty (uniform) is
+    lead / sqrt(12). Computed on the filter itself, at 8 x its top frequency.
+    """
+    lo, hi = float(band[0]), float(band[1])
+    width = hi - lo
+    if not width > 0:
+        raise ParameterError(f"band {band} Hz: the upper edge must exceed the lower")
+    fs = 8.0 * (hi + taper * width)
+    n = int(64 * fs / width) | 1
+    x = np.zeros(n)
+    x[n // 2] = 1.0
+    amp = np.abs(BandRecord.of(x, fs).analytic([(lo, hi)], taper)[0])
+    i = n // 2
+    return (i - rising_crossing(amp, threshold * amp[i], 0, i)) / fs
 
 
 def envelope(x: np.ndarray, fs: float, band: tuple[float, float]) -> np.ndarray:

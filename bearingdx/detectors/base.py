@@ -203,6 +203,10 @@ class Detections:
     dt_stderr : float, optional
         Standard error of ``dt_estimate`` (s) when the detector knows it better than the
         per-pass spread / sqrt(n) (e.g. from independent record blocks).
+    dt_systematic : float, optional
+        1-sigma uncertainty of ``dt_estimate`` (s) that more passes do not reduce, when the
+        detector knows it: e.g. the band-limit ambiguity of its onset rule
+        (:func:`bearingdx.detectors.onset_lead`). Sizing adds it as its own component.
     parameters : mapping
         Every parameter value used (defaults included), for the output's provenance.
     warnings : tuple of str
@@ -217,6 +221,7 @@ class Detections:
     confidence: np.ndarray
     dt_estimate: float | None = None
     dt_stderr: float | None = None
+    dt_systematic: float | None = None
     parameters: Mapping[str, Any] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
@@ -300,6 +305,7 @@ class Detections:
             "dt_mad_s": self.dt_mad,
             "dt_estimate_s": self.dt_best,
             "dt_stderr_s": self.dt_standard_error,
+            "dt_systematic_s": self.dt_systematic,
             "parameters": dict(self.parameters),
             "warnings": list(self.warnings),
         }

@@ -77,6 +77,7 @@ from ._dsp import (
     analytic_band,
     find_exit_peaks,
     kurtosis_band,
+    onset_lead,
     periodic_band,
     rising_crossing,
     robust_floor,
@@ -1702,12 +1703,18 @@ class RobustDetector(DetectorBase):
         if t_exit.size < 10:
             warnings.append(f"only {t_exit.size} ball passes: the spread is poorly known")
         period = measured_period(t_exit, T)
+        band_c = timing.band if timing is not None else band_x
+        # both onsets are half heights of zero-phase band-limited envelopes: each reads its
+        # event up to onset_lead early, by how much the record cannot tell (uniform, and
+        # independent between the entry and the exit band)
+        dt_sys = (math.hypot(onset_lead(band_e, thr), onset_lead(band_c, thr)) / math.sqrt(12)
+                  if math.isfinite(dt_avg) else None)
         params = dict(p)
-        params.update(exit_band=band_x, entry_band=band_e,
-                      exit_timing_band=timing.band if timing is not None else band_x,
+        params.update(exit_band=band_x, entry_band=band_e, exit_timing_band=band_c,
                       smooth=smooth)
         return Detections(
             self.name, t_entry, t_exit, conf, dt_estimate=dt_avg, dt_stderr=dt_se,
+            dt_systematic=dt_sys,
             parameters=params, warnings=tuple(warnings),
             extra={"tau_s": grid.tau, "average_entry": avg_e, "average_exit": avg_x,
                    "entry_strength": strength, "exit_snr": snr_x, "period_s": period,

@@ -421,6 +421,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self.session.detector_dt_s = None
             self.session.detector_dt_stderr_s = None
             self.session.detector_dt_std_s = None
+            self.session.detector_dt_systematic_s = None
             self.session.results = {}
             self.undo_stack.clear()
             self.reference = None
@@ -669,6 +670,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.session.detector_dt_stderr_s = (out.dt_stderr if math.isfinite(out.dt_stderr)
                                              else None)
         self.session.detector_dt_std_s = out.dt_std if math.isfinite(out.dt_std) else None
+        self.session.detector_dt_systematic_s = (
+            out.dt_systematic if math.isfinite(out.dt_systematic) else None)
         self.detector_warnings = [f"detector {info.name}: {w}" for w in out.warnings]
         self.session.detector = info.name
         self.session.detector_params = values
@@ -782,7 +785,8 @@ class MainWindow(QtWidgets.QMainWindow):
                     if picks == ss.detected_picks and ss.detector_dt_s is not None:
                         result = backend.size_from_estimate(
                             ss.detector_dt_s, ss.detector_dt_stderr_s, ss.detector_dt_std_s,
-                            picks, ss.parameters, self.signal.fs, rpm, bpfo)
+                            picks, ss.parameters, self.signal.fs, rpm, bpfo,
+                            ss.detector_dt_systematic_s)
                     else:
                         result = backend.size_from_picks(
                             [(a - t0, c - t0) for a, c in picks], ss.parameters,
@@ -981,7 +985,9 @@ class MainWindow(QtWidgets.QMainWindow):
                                detected_picks=list(s.detected_picks),
                                detector_dt_s=s.detector_dt_s,
                                detector_dt_stderr_s=s.detector_dt_stderr_s,
-                               detector_dt_std_s=s.detector_dt_std_s, results={})
+                               detector_dt_std_s=s.detector_dt_std_s,
+                               detector_dt_systematic_s=s.detector_dt_systematic_s,
+                               results={})
         self.undo_stack.clear()
         self.reference = self.ref_spectrum = None
         self.calibrated = None
