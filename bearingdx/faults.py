@@ -1346,7 +1346,8 @@ def diagnose(
         X = sfft.rfft(x)
         levels = [list(g) for _, g in itertools.groupby(cands, key=lambda b: b[1] - b[0])]
         first = []
-        with ThreadPoolExecutor(max_workers=2) as pool:
+        pool = ThreadPoolExecutor(max_workers=2)
+        try:
             kg_job = pool.submit(fast_kurtogram, x, fs, nlevel=tree_depth(),
                                  estimator=kurtogram_estimator)
             jobs = [pool.submit(envelope_spectra, x, fs, lv, squared=True,
@@ -1361,6 +1362,9 @@ def diagnose(
                                           pfa=pfa_band, **comb_opts)
                     first.append((b, es_b, id_b))
             kg = kg_job.result()
+        finally:
+            # on a cancel the levels still queued are dropped rather than computed
+            pool.shutdown(wait=True, cancel_futures=True)
         kg_sel = kg.best_band(min_bandwidth=min_bandwidth, fmax=band_fmax)
         # combs established in any band (Bonferroni over the bands as well) are the record's
         # own periodicities: lines on them are judged against their teeth in every band
