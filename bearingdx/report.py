@@ -302,6 +302,8 @@ def render_report(result: Any) -> str:
         ("dt estimate (ms)", im["dt_estimate_s"] * 1e3 if im.get("dt_estimate_s") else None),
         ("dt median (ms)", im["dt_median_s"] * 1e3 if im.get("dt_median_s") else None),
         ("dt pass spread (ms)", im["dt_std_s"] * 1e3 if im.get("dt_std_s") else None),
+        ("dt systematic, 1 sigma (ms)",
+         im["dt_systematic_s"] * 1e3 if im.get("dt_systematic_s") else None),
     ]))
     det = result.detections
     if det is not None and det.extra and "tau_s" in det.extra:
