@@ -666,6 +666,11 @@ class ResultsPanel(QtWidgets.QWidget):
             + (f"; smallest resolvable length {r['min_resolvable_mm']:.3g} mm"
                if r.get("min_resolvable_mm") is not None else ""),
         ]
+        budget = {k: v for k, v in (r.get("uncertainty_components_mm") or {}).items()
+                  if v is not None}
+        if budget:
+            lines.append("uncertainty budget (1 sigma): " + ", ".join(
+                f"{k.replace('_', ' ')} {v * 1e3:.3g} um" for k, v in budget.items()))
         self.details.setText("\n".join(lines))
 
     def set_comparison(self, rows: list[dict[str, Any]]) -> None:

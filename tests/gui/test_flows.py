@@ -59,6 +59,9 @@ def test_open_detect_drag_exit_marker_changes_size(window, qtbot, tmp_path, erro
     # untouched picks: sized from the detector's own estimate, as analyze() would
     assert before["interval_source"] == "detector estimate"
     assert before["dt_s"] == pytest.approx(window.session.detector_dt_s)
+    # with the detector's onset ambiguity in its uncertainty, shown in the budget
+    assert before["uncertainty_components_mm"]["onset"] > 0
+    assert "onset" in window.results_panel.details.text()
     bpfo = 1 / window.session.pass_period_s if window.session.pass_period_s else None
     per_pass = backend.size_from_picks(picks, window.session.parameters, FS, RPM,
                                        x=window.x, measured_bpfo_hz=bpfo)
