@@ -814,6 +814,24 @@ def test_entry_half_height_is_that_of_the_lobe_not_of_its_flank():
     assert tau_a == pytest.approx(-1.05e-3 - 0.35e-3 * math.sqrt(2 * math.log(2)), abs=0.02e-3)
 
 
+def test_entry_half_height_is_that_of_the_first_lobe_of_its_ringing():
+    # an entry that rings in two lobes (5.7 at -4.4 ms, then 7.4 at -3.65 ms, Gaussian
+    # sigma 0.15 ms) after a noisy baseline (power -3, 0, 3: the 6-sigma level is amplitude 5.2,
+    # crossed near the first lobe's top). The rise window then holds the second, larger lobe;
+    # its half height (3.7) is first reached on the first lobe's rise, at
+    # -4.4 - 0.15 sqrt(2 ln(5.7 / 3.7)) = -4.539 ms, not after the dip between the lobes
+    from bearingdx.detectors.robust import entry_onset
+
+    tau = np.arange(-14e-3, 1e-3, 1e-6)
+    amp = (5.7 * np.exp(-0.5 * ((tau + 4.4e-3) / 0.15e-3) ** 2)
+           + 7.4 * np.exp(-0.5 * ((tau + 3.65e-3) / 0.15e-3) ** 2))
+    noise = 3.0 * (np.arange(tau.size) % 3 - 1.0)  # -3, 0, 3: median 0, MAD 3
+    pw = amp**2 + np.where(tau <= -10e-3, noise, 0.0)
+    tau_a, _ = entry_onset(pw, tau, 0.5, 0.9e-3, base_stop=-10e-3, search_start=-10e-3)
+    assert tau_a == pytest.approx(-4.4e-3 - 0.15e-3 * math.sqrt(2 * math.log(5.7 / 3.7)),
+                                  abs=0.01e-3)
+
+
 def test_model_record_with_a_forerunner_before_the_entry_lobe():
     # a model record (2.26 mm, 1475 rpm, 25.6 kHz, 7 dB, speed falling 0.5 %): in the
     # 0.7-3.2 kHz entry band a weak bump 0.8 ms before the entry lobe crossed the detection

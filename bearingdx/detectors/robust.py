@@ -404,7 +404,9 @@ def entry_onset(pw: np.ndarray, tau: np.ndarray, threshold: float, rise: float,
     *amplitude* sqrt(pw) between zero and the local maximum within ``rise`` s - or, when
     the profile still rises at the end of that window (the first crossing was a weak
     forerunner of the lobe), the lobe's own first maximum, if it comes more than
-    ``rise`` / 2 before the exit. Returns (NaN, 0) when no rise is found.
+    ``rise`` / 2 before the exit. The crossing is that of the rise's first lobe to reach the
+    level (a dip before a larger lobe of the entry's ringing does not restart the rise).
+    Returns (NaN, 0) when no rise is found.
     """
     step = tau[1] - tau[0]
     _, sig = robust_floor(pw[tau <= base_stop])
@@ -432,7 +434,11 @@ def entry_onset(pw: np.ndarray, tau: np.ndarray, threshold: float, rise: float,
         if falls.size:
             i_p += int(falls[0])
     amp = np.sqrt(np.maximum(pw, 0.0))
-    idx = rising_crossing(amp, threshold * amp[i_p], i_s, i_p)
+    level = threshold * amp[i_p]
+    # the rise's first lobe to reach that level: the entry starts its response with its first
+    # lobe, and a dip before a larger lobe of the ringing does not restart it
+    j = i_c + int(np.argmax(amp[i_c:i_p + 1] >= level))
+    idx = rising_crossing(amp, level, i_s, j)
     if not math.isfinite(idx):
         return math.nan, 0.0
     return float(np.interp(idx, np.arange(tau.size), tau)), float(pw[i_p] / sig)
