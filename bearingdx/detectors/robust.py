@@ -434,11 +434,11 @@ def entry_onset(pw: np.ndarray, tau: np.ndarray, threshold: float, rise: float,
         if falls.size:
             i_p += int(falls[0])
     amp = np.sqrt(np.maximum(pw, 0.0))
-    level = threshold * amp[i_p]
+    a_half = threshold * amp[i_p]
     # the rise's first lobe to reach that level: the entry starts its response with its first
     # lobe, and a dip before a larger lobe of the ringing does not restart it
-    j = i_c + int(np.argmax(amp[i_c:i_p + 1] >= level))
-    idx = rising_crossing(amp, level, i_s, j)
+    j = i_c + int(np.argmax(amp[i_c:i_p + 1] >= a_half))
+    idx = rising_crossing(amp, a_half, i_s, j)
     if not math.isfinite(idx):
         return math.nan, 0.0
     return float(np.interp(idx, np.arange(tau.size), tau)), float(pw[i_p] / sig)
