@@ -204,9 +204,9 @@ def pool(paths: list[str]) -> dict:
         cal = summarise(run, "cal_err_pct")
         per_run[path] = bool(cal["n"]) and (cal["median_abs_pct"] <= 3
                                             and cal["max_abs_pct"] <= 10)
-    def coverage(key: str) -> list[float] | None:
-        z = np.array([abs(r[key] - r["length_mm"]) / r[key.replace("_mm", "_unc_mm")]
-                      for r in rows if r.get(key) and r.get(key.replace("_mm", "_unc_mm"))])
+    def coverage(size: str, unc: str) -> list[float] | None:
+        z = np.array([abs(r[size] - r["length_mm"]) / r[unc] for r in rows
+                      if r.get(size) and r.get(unc)])
         return [float(np.mean(z <= k)) for k in (1, 2, 3)] if z.size else None
 
     reasons = Counter(re.sub(r"\d[\d.]*", "#", r.get("not_sized_reason") or r.get("error")
@@ -216,8 +216,8 @@ def pool(paths: list[str]) -> dict:
             "calibrated": summarise(rows, "cal_err_pct"),
             "runs_in_target": f"{sum(per_run.values())} of {len(per_run)}",
             "runs_failing_target": [p for p, ok in per_run.items() if not ok],
-            "coverage_1_2_3_sigma": coverage("cal_mm"),
-            "geometric_coverage_1_2_3_sigma": coverage("geo_mm"),
+            "coverage_1_2_3_sigma": coverage("cal_mm", "cal_unc_mm"),
+            "geometric_coverage_1_2_3_sigma": coverage("geo_mm", "geo_unc_mm"),
             "sized_over_10_pct": [{k: r.get(k) for k in ("run", "seed", "length_mm", "rpm",
                                                          "fs", "snr_db", "depth_mm",
                                                          "perturbation", "geo_err_pct",
