@@ -1350,7 +1350,7 @@ def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
                      timing: _ExitTiming | None, tau_c: float, tau_a: float, rise: float,
                      shown: Callable[[float], bool] | None = None
                      ) -> tuple[tuple[float, float, tuple[float, float], bool, str] | None,
-                                list[str]]:
+                                str]:
     """Whether the exit onset moves to an earlier lobe: the first of the ``candidates``
     (:func:`_earlier_exit_lobe`: onset s, relative to the alignment before the shifts, and
     its cross-band search window in periods or None) that starts more than the entry's rise
@@ -1360,10 +1360,10 @@ def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
     window (periods, before the shifts: the full record's for the first lobe, the
     cross-band one otherwise), whether the halves walk back to the first lobe too, the
     warning) when it moves, else None; and the warning when the first candidate after the
-    entry was dropped because the exit band does not show it."""
-    notes: list[str] = []
+    entry was dropped because the exit band does not show it ('' when none was)."""
+    dropped = ""
     if timing is None or not math.isfinite(tau_a):
-        return None, notes
+        return None, dropped
     for first, cross in candidates:
         if not first - tau_c > tau_a + rise:
             continue
@@ -1372,10 +1372,9 @@ def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
         # the exit's response, whose onset is the impact - if the exit band shows it
         shift = first - tau_c
         if shown is not None and not shown(first):
-            if not notes:
-                notes.append(f"an earlier lobe {-shift * 1e3:.3g} ms before the exit onset in "
-                             "the timing band is not shown by the exit band: not taken as "
-                             "the impact's onset")
+            dropped = dropped or (f"an earlier lobe {-shift * 1e3:.3g} ms before the exit onset "
+                                  "in the timing band is not shown by the exit band: not taken "
+                                  "as the impact's onset")
             continue
         note = (f"exit onset moved {-shift * 1e3:.3g} ms earlier, to the first lobe "
                 "of the exit's response (its largest lobe comes later: modes "
@@ -1384,11 +1383,11 @@ def _first_lobe_move(candidates: list[tuple[float, tuple[float, float] | None]],
         if cross is not None:
             # relative to the alignment before the shifts: the halves' window below
             # subtracts the total shift (tau_c)
-            return (first, shift, cross, False, note), notes
+            return (first, shift, cross, False, note), dropped
         # the halves search where the full record did (relative to the alignment before
         # the shifts, like the cross-band window) and walk back to the first lobe alike
-        return (first, shift, timing.window, True, note), notes
-    return None, notes
+        return (first, shift, timing.window, True, note), dropped
+    return None, dropped
 
 
 #: Significance (combined standard errors) beyond which the exit onsets timed on the signal
@@ -1657,10 +1656,11 @@ class RobustDetector(DetectorBase):
         # shifts) and whether they walk back to the first lobe
         win_w = timing.window if timing is not None else EXIT_WINDOW
         moved_first = False
-        move, notes = _first_lobe_move(
+        move, dropped = _first_lobe_move(
             earlier, timing, tau_c, tau_a, rise,
             lambda t: exit_band_shows(avg_x, tau0, t, tau_c, band_x[1] - band_x[0], T))
-        warnings += [f"{n} ({band_x[0]:.0f}-{band_x[1]:.0f} Hz)" for n in notes]
+        if dropped:
+            warnings.append(f"{dropped} ({band_x[0]:.0f}-{band_x[1]:.0f} Hz)")
         if move is not None:
             tau_c, shift, win_w, moved_first, note = move
             warnings.append(note)
