@@ -503,6 +503,7 @@ def test_halves_gate_follows_the_standard_error_of_the_halves_difference():
 def test_halves_consensus_overrides_a_full_average_neither_half_shows():
     # the full average and the mean of the odd/even halves are the same estimate from the same
     # passes: with a per-pass scatter s over n passes they differ by ~sqrt(2) s / sqrt(n)
+    from bearingdx.detectors import onset_lead
     from bearingdx.detectors.robust import halves_consensus
 
     rng = np.random.default_rng(5)
@@ -510,22 +511,23 @@ def test_halves_consensus_overrides_a_full_average_neither_half_shows():
     s = np.std(per_pass, ddof=1)
     se = math.sqrt(2) * s / math.sqrt(per_pass.size)  # ~47 us
     band = (1000.0, 6000.0)  # 1/B = 0.2 ms
+    lead = onset_lead(band)  # ~0.12 ms
     # halves 2.04 and 1.89 ms agree (0.15 ms < 3 x 2 s / sqrt(n) = 0.2 ms); the full average
     # read 2.45 ms, ~10 standard errors and > 10 % away: it locked on another lobe
-    m, why = halves_consensus(2.45e-3, (2.04e-3, 1.89e-3), per_pass, band)
+    m, why = halves_consensus(2.45e-3, (2.04e-3, 1.89e-3), per_pass, band, lead)
     assert m == pytest.approx(1.965e-3) and "locked on another event" in why
     # a full average within 3 standard errors of the halves' mean is the same estimate
-    assert halves_consensus(1.965e-3 + 2.5 * se, (2.04e-3, 1.89e-3), per_pass, band)[1] == ""
+    assert halves_consensus(1.965e-3 + 2.5 * se, (2.04e-3, 1.89e-3), per_pass, band, lead)[1] == ""
     # significant but within 10 % of the interval: within the accuracy aimed at, not acted on
-    assert halves_consensus(2.12e-3, (2.04e-3, 1.89e-3), per_pass, band)[1] == ""
+    assert halves_consensus(2.12e-3, (2.04e-3, 1.89e-3), per_pass, band, lead)[1] == ""
     # halves that disagree with each other (beyond 3 se and 10 %) are no consensus
-    assert halves_consensus(2.45e-3, (2.3e-3, 1.6e-3), per_pass, band)[1] == ""
+    assert halves_consensus(2.45e-3, (2.3e-3, 1.6e-3), per_pass, band, lead)[1] == ""
     # halves the entry band cannot resolve (0.05 ms < 1/B) are no evidence against the full
     # average (they timed the exit's own smear)
-    assert halves_consensus(0.7e-3, (0.056e-3, 0.037e-3), per_pass, band)[1] == ""
+    assert halves_consensus(0.7e-3, (0.056e-3, 0.037e-3), per_pass, band, lead)[1] == ""
     # a negative or missing half is not a measurement
-    assert halves_consensus(2.45e-3, (2.0e-3, -0.3e-3), per_pass, band)[1] == ""
-    assert halves_consensus(2.45e-3, (2.0e-3, math.nan), per_pass, band)[1] == ""
+    assert halves_consensus(2.45e-3, (2.0e-3, -0.3e-3), per_pass, band, lead)[1] == ""
+    assert halves_consensus(2.45e-3, (2.0e-3, math.nan), per_pass, band, lead)[1] == ""
 
 
 def test_robust_refuses_a_record_whose_halves_time_different_events():
@@ -844,6 +846,37 @@ def test_model_record_with_a_forerunner_before_the_entry_lobe():
     assert hits.dt_best == pytest.approx(sim.events.impulse_interval, rel=0.05)
 
 
+def test_entry_resolution_allows_for_the_onset_lead():
+    # a sharp entry reads up to its band's onset lead (~0.59/B) early, so the interval the
+    # band must resolve (1.5/B) is the measured one less that lead
+    from bearingdx.detectors import onset_lead
+    from bearingdx.detectors.robust import ENTRY_RESOLUTION, entry_resolution_gate
+
+    band = (700.0, 2500.0)  # 1/B = 0.556 ms, 1.5/B = 0.833 ms
+    lead = onset_lead(band)
+    assert lead == pytest.approx(0.59 / 1800.0, rel=0.03)
+    edge = ENTRY_RESOLUTION / 1800.0 + lead  # 1.16 ms
+    why = entry_resolution_gate(0.95 * edge, band, lead)
+    assert "not resolved" in why and "onset lead" in why
+    assert entry_resolution_gate(1.02 * edge, band, lead) == ""
+
+
+def test_model_record_whose_true_interval_the_entry_band_does_not_resolve_is_refused():
+    # a model record (1.03 mm, 1442 rpm, 20 kHz, 9.9 dB, shaft harmonics): the true interval
+    # 0.50 ms is below what its 0.69-2.5 kHz entry band resolves (1.5/B = 0.83 ms), but the
+    # entry read 0.22 ms early and the exit 0.10 ms late gave 0.84 ms, just past 1.5/B, and a
+    # size 47 % too large. Less the band's onset lead (0.33 ms) it is not resolved
+    from bearingdx.detectors.synthetic import perturb
+
+    rpm, fs, depth = 1442.0, 20000.0, 1.25e-3
+    ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
+    sim = _model_record(1.03e-3, rpm, fs, depth, 9.9, seed=4, slip=0.001)
+    x = perturb(sim.signal.channel(0), fs, "shaft", shaft_hz=rpm / 60.0, seed=4)
+    hits = get_detector("robust").detect(x, fs, ctx)
+    assert not math.isfinite(hits.dt_best)
+    assert any("onset lead" in w for w in hits.warnings)
+
+
 def test_passes_hit_by_unrelated_bursts_are_left_out_and_do_not_bias_the_interval():
     # three bursts 40 x the record's rms (an unrelated impact, a cable knock) land in three
     # passes: those passes' windows carry far more energy than the others, so they are left
@@ -911,13 +944,13 @@ def test_halves_consensus_a_beat_away_from_the_full_average_is_refused():
     per_pass = rng.normal(2.0e-3, 0.27e-3, 66)
     band = (1000.0, 6000.0)
     halves = (2.04e-3, 1.89e-3)  # the odd and even passes' intervals
-    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, "", 0.0)
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, 0.12e-3, "", 0.0)
     assert consensus and dt == pytest.approx(1.965e-3) and why == ""
     # 0.485 ms is 0.76 of a 0.64 ms beat: a lobe ambiguity
-    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, "", 0.64e-3)
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, 0.12e-3, "", 0.64e-3)
     assert math.isnan(dt) and not consensus and "beats of the exit's ringing" in why
     # a beat long enough that 0.485 ms is within half of it: the consensus stands
-    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, "", 1.2e-3)
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, 0.12e-3, "", 1.2e-3)
     assert consensus and why == ""
 
 

@@ -711,7 +711,7 @@ def halves_gate(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray) -
 
 
 def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray,
-                     band_e: tuple[float, float]) -> tuple[float, str]:
+                     band_e: tuple[float, float], lead_e: float) -> tuple[float, str]:
     """The odd- and even-pass intervals' consensus when the full average contradicts it.
 
     The full record's interval ``dt`` (s) and the mean m of the halves ``half_dt`` (s,
@@ -721,7 +721,8 @@ def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarr
     does dt; their difference, taken as independent (conservative), sqrt(2) s / sqrt(n).
     When the halves agree with each other (the :func:`halves_gate` acceptance: within
     ``HALVES_Z`` standard errors of their difference, or within ``HALVES_TOLERANCE`` of m),
-    m is an interval the entry band resolves (:func:`entry_resolution_gate`), and dt lies
+    m is an interval the entry band resolves (:func:`entry_resolution_gate`, with the
+    band's onset lead ``lead_e``, s), and dt lies
     beyond ``HALVES_Z`` standard errors *and* ``HALVES_TOLERANCE`` of m from it, the full
     average locked on another event (a lobe one beat away) that neither half shows; two
     independent halves agreeing outweigh it. Returns (m, warning) then, else (NaN, '')."""
@@ -735,7 +736,7 @@ def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarr
     se_diff = 2.0 * s / math.sqrt(per_pass.size)
     if not _insignificant(abs(a - b), se_diff, m):
         return math.nan, ""
-    if entry_resolution_gate(m, band_e):
+    if entry_resolution_gate(m, band_e, lead_e):
         return math.nan, ""
     se_full = math.sqrt(2.0) * s / math.sqrt(per_pass.size)
     off = abs(dt - m)
@@ -814,26 +815,31 @@ def entry_lobe_mixture(per_pass: np.ndarray, dt: float, band_e: tuple[float, flo
         "passes that timed it")
 
 
-#: Shortest entry-exit interval the entry band resolves, in units of its 1/B: a zero-phase
-#: band-limited envelope of width B smears the exit impact over ~1/B before it, and the
-#: entry is timed half a rise (~0.5/B) into its own rise, so closer than 1.5/B the entry's
-#: half-height sits on the exit's smear. (It was 1/B, the smear alone; docs/diagnosis.md,
-#: "Sixth round".)
+#: Shortest entry-exit interval the entry band resolves, in units of its 1/B, on top of the
+#: band's onset lead: a zero-phase band-limited envelope of width B smears the exit impact
+#: over ~1/B before it, and the entry is timed half a rise (~0.5/B) into its own rise, so
+#: closer than 1.5/B the entry's half-height sits on the exit's smear. (It was 1/B, the
+#: smear alone; docs/diagnosis.md, "Sixth round".)
 ENTRY_RESOLUTION = 1.5
 
 
-def entry_resolution_gate(dt: float, band_e: tuple[float, float]) -> str:
+def entry_resolution_gate(dt: float, band_e: tuple[float, float], lead: float) -> str:
     """'' when an entry ``dt`` (s) before the exit can be told from the exit in the entry
-    band ``band_e`` (Hz): closer than ``ENTRY_RESOLUTION`` / B before the exit, the rise can
-    be the exit impact's own smear in that band, or an entry timed on it."""
-    res = ENTRY_RESOLUTION / (band_e[1] - band_e[0])
+    band ``band_e`` (Hz) whose onset lead (:func:`onset_lead`) is ``lead`` (s).
+
+    Closer than ``ENTRY_RESOLUTION`` / B before the exit, the rise can be the exit impact's
+    own smear in that band, or an entry timed on it. The test is on the shortest true
+    interval the reading allows, ``dt`` - ``lead``: a sharp entry reads up to ``lead``
+    early, so a measured ``dt`` just past 1.5/B can come from a true interval the band does
+    not resolve (docs/diagnosis.md, "Eleventh round")."""
+    res = ENTRY_RESOLUTION / (band_e[1] - band_e[0]) + lead
     if dt >= res:
         return ""
     return (f"the entry candidate {dt * 1e3:.3g} ms before the exits is closer than the entry "
-            f"band resolves, {ENTRY_RESOLUTION:g}/B = {res * 1e3:.3g} ms "
+            f"band resolves, {ENTRY_RESOLUTION:g}/B + its onset lead = {res * 1e3:.3g} ms "
             f"({band_e[0]:.0f}-{band_e[1]:.0f} Hz: its envelope smears the exit impact over "
-            "1/B, and the entry is timed half a rise into its own): the double impact is not "
-            "resolved")
+            "1/B, the entry is timed half a rise into its own, and a sharp entry reads up to "
+            f"{lead * 1e3:.2g} ms early): the double impact is not resolved")
 
 
 def entry_gate(dt: float, impulse: float, impulse_band: tuple[float, float],
@@ -1444,14 +1450,14 @@ def _residual_conflict(x: np.ndarray, fs: float, timing: _ExitTiming | None,
 
 def _entry_checks(dt: float, strength: float, tau_a: float, rise: float, imp: _ImpulseBand,
                   win_e: np.ndarray, grid: _Grid, how: str, kernel: np.ndarray | None,
-                  period: float, band_e: tuple[float, float]
+                  period: float, band_e: tuple[float, float], lead_e: float
                   ) -> tuple[str, float, tuple[float, float]]:
     """Whether the averaged entry ``tau_a`` (s before the exit, ``dt`` = -tau_a, of
     ``strength`` sigmas) is an entry: found, a step rather than an impulse
     (:func:`impulse_ratio` in ``imp``), significant on both halves of the kept entry-band
     windows ``win_e`` (:func:`split_half_entry`) and resolved by the entry band
-    (:func:`entry_resolution_gate`). Returns (reason, '' = an entry; the impulse ratio;
-    the halves' significance in sigmas)."""
+    (:func:`entry_resolution_gate`, onset lead ``lead_e``, s). Returns (reason, '' = an
+    entry; the impulse ratio; the halves' significance in sigmas)."""
     if not math.isfinite(dt) or dt <= 0 or strength < 6.0:
         return ("no entry event found before the exits: the double impact is not "
                 "resolved (spall too small for this sampling rate, or the entry band "
@@ -1464,7 +1470,7 @@ def _entry_checks(dt: float, strength: float, tau_a: float, rise: float, imp: _I
     halves = split_half_entry(win_e, grid.base, grid.tau, how, tau_a, rise, kernel)
     rejected = entry_gate(dt, ratio_i, imp.band, halves)
     if not rejected:
-        rejected = entry_resolution_gate(dt, band_e)
+        rejected = entry_resolution_gate(dt, band_e, lead_e)
     return rejected, ratio_i, halves
 
 
@@ -1513,21 +1519,22 @@ def _own_stderr(per_pass: np.ndarray) -> float:
 
 
 def _halves_decision(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray,
-                     band_e: tuple[float, float], refused: str, beat: float
+                     band_e: tuple[float, float], lead_e: float, refused: str, beat: float
                      ) -> tuple[float, float | None, str, bool, str]:
     """The interval after the split-half checks on the odd- and even-pass intervals
     ``half_dt`` (s, :func:`split_half_dt`): refused (:func:`halves_gate`, or for the reason
     ``refused`` found before the halves: too few passes or per-pass intervals,
     :func:`exit_lobe_conflict`), or replaced by the halves' consensus
-    (:func:`halves_consensus`) - refused instead when that moves the interval by more than
-    half a ``beat`` (s, 0 without beats) of the exit's ringing: a lobe ambiguity.
+    (:func:`halves_consensus`, entry band ``band_e`` of onset lead ``lead_e``, s) - refused
+    instead when that moves the interval by more than half a ``beat`` (s, 0 without beats)
+    of the exit's ringing: a lobe ambiguity.
     ``per_pass`` are the finite per-pass intervals (s). Returns (interval (s, NaN when
     refused), its standard error (s) or None, the refusal reason, whether the consensus was
     used, the warnings to show, '; '-joined, or '')."""
     exit_rejected = refused or halves_gate(dt, half_dt, per_pass)
     if exit_rejected:
         return math.nan, None, exit_rejected, False, exit_rejected
-    m_h, why = halves_consensus(dt, half_dt, per_pass, band_e)
+    m_h, why = halves_consensus(dt, half_dt, per_pass, band_e, lead_e)
     if not why:
         return dt, None, "", False, ""
     if beat and abs(m_h - dt) > 0.5 * beat:
@@ -1650,6 +1657,7 @@ class RobustDetector(DetectorBase):
         t_exit = t_exit + tau_c
         grid = grid.shifted(tau_c)
         rise = 2.0 / (band_e[1] - band_e[0])
+        lead_e = onset_lead(band_e, thr)
         raw_e = _kept_profile(avgs.win_e, keep, grid, how) if ker is not None else None
         tau_a, strength = _entry_rise(avg_e, raw_e, grid.tau, thr, rise, w_pre, smooth)
         # the halves' exit search window (periods, relative to the alignment before the
@@ -1669,7 +1677,8 @@ class RobustDetector(DetectorBase):
             tau_a = tau_a - shift
         dt_avg = -tau_a if math.isfinite(tau_a) else math.nan
         rejected, ratio_i, halves = _entry_checks(dt_avg, strength, tau_a, rise, imp,
-                                                  avgs.win_e[keep], grid, how, ker, T, band_e)
+                                                  avgs.win_e[keep], grid, how, ker, T, band_e,
+                                                  lead_e)
         t_entry = np.full(t_exit.size, np.nan)
         conf = np.zeros(t_exit.size)
         half_dt = (math.nan, math.nan)
@@ -1694,7 +1703,7 @@ class RobustDetector(DetectorBase):
             refused = sparse or conflict or few or _residual_conflict(
                 x, fs, timing, t_exit, grid, keep, T, thr, how)
             dt_avg, dt_se, exit_rejected, consensus, note = _halves_decision(
-                dt_avg, half_dt, d[np.isfinite(d)], band_e, refused, smooth)
+                dt_avg, half_dt, d[np.isfinite(d)], band_e, lead_e, refused, smooth)
             if note:
                 warnings.append(note)
             if exit_rejected:
@@ -1713,7 +1722,7 @@ class RobustDetector(DetectorBase):
         # both onsets are half heights of zero-phase band-limited envelopes: each reads its
         # event up to onset_lead early, by how much the record cannot tell (uniform, and
         # independent between the entry and the exit band)
-        dt_sys = (math.hypot(onset_lead(band_e, thr), onset_lead(band_c, thr)) / math.sqrt(12)
+        dt_sys = (math.hypot(lead_e, onset_lead(band_c, thr)) / math.sqrt(12)
                   if math.isfinite(dt_avg) else None)
         params = dict(p)
         params.update(exit_band=band_x, entry_band=band_e, exit_timing_band=band_c,
