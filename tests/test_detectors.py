@@ -503,7 +503,6 @@ def test_halves_gate_follows_the_standard_error_of_the_halves_difference():
 def test_halves_consensus_overrides_a_full_average_neither_half_shows():
     # the full average and the mean of the odd/even halves are the same estimate from the same
     # passes: with a per-pass scatter s over n passes they differ by ~sqrt(2) s / sqrt(n)
-    from bearingdx.detectors import onset_lead
     from bearingdx.detectors.robust import halves_consensus
 
     rng = np.random.default_rng(5)
@@ -511,23 +510,22 @@ def test_halves_consensus_overrides_a_full_average_neither_half_shows():
     s = np.std(per_pass, ddof=1)
     se = math.sqrt(2) * s / math.sqrt(per_pass.size)  # ~47 us
     band = (1000.0, 6000.0)  # 1/B = 0.2 ms
-    lead = onset_lead(band)  # ~0.12 ms
     # halves 2.04 and 1.89 ms agree (0.15 ms < 3 x 2 s / sqrt(n) = 0.2 ms); the full average
     # read 2.45 ms, ~10 standard errors and > 10 % away: it locked on another lobe
-    m, why = halves_consensus(2.45e-3, (2.04e-3, 1.89e-3), per_pass, band, lead)
+    m, why = halves_consensus(2.45e-3, (2.04e-3, 1.89e-3), per_pass, band)
     assert m == pytest.approx(1.965e-3) and "locked on another event" in why
     # a full average within 3 standard errors of the halves' mean is the same estimate
-    assert halves_consensus(1.965e-3 + 2.5 * se, (2.04e-3, 1.89e-3), per_pass, band, lead)[1] == ""
+    assert halves_consensus(1.965e-3 + 2.5 * se, (2.04e-3, 1.89e-3), per_pass, band)[1] == ""
     # significant but within 10 % of the interval: within the accuracy aimed at, not acted on
-    assert halves_consensus(2.12e-3, (2.04e-3, 1.89e-3), per_pass, band, lead)[1] == ""
+    assert halves_consensus(2.12e-3, (2.04e-3, 1.89e-3), per_pass, band)[1] == ""
     # halves that disagree with each other (beyond 3 se and 10 %) are no consensus
-    assert halves_consensus(2.45e-3, (2.3e-3, 1.6e-3), per_pass, band, lead)[1] == ""
+    assert halves_consensus(2.45e-3, (2.3e-3, 1.6e-3), per_pass, band)[1] == ""
     # halves the entry band cannot resolve (0.05 ms < 1/B) are no evidence against the full
     # average (they timed the exit's own smear)
-    assert halves_consensus(0.7e-3, (0.056e-3, 0.037e-3), per_pass, band, lead)[1] == ""
+    assert halves_consensus(0.7e-3, (0.056e-3, 0.037e-3), per_pass, band)[1] == ""
     # a negative or missing half is not a measurement
-    assert halves_consensus(2.45e-3, (2.0e-3, -0.3e-3), per_pass, band, lead)[1] == ""
-    assert halves_consensus(2.45e-3, (2.0e-3, math.nan), per_pass, band, lead)[1] == ""
+    assert halves_consensus(2.45e-3, (2.0e-3, -0.3e-3), per_pass, band)[1] == ""
+    assert halves_consensus(2.45e-3, (2.0e-3, math.nan), per_pass, band)[1] == ""
 
 
 def test_robust_refuses_a_record_whose_halves_time_different_events():
@@ -944,14 +942,19 @@ def test_halves_consensus_a_beat_away_from_the_full_average_is_refused():
     per_pass = rng.normal(2.0e-3, 0.27e-3, 66)
     band = (1000.0, 6000.0)
     halves = (2.04e-3, 1.89e-3)  # the odd and even passes' intervals
-    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, 0.12e-3, "", 0.0)
+    lead = 0.12e-3  # the entry band's onset lead
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, lead, "", 0.0)
     assert consensus and dt == pytest.approx(1.965e-3) and why == ""
     # 0.485 ms is 0.76 of a 0.64 ms beat: a lobe ambiguity
-    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, 0.12e-3, "", 0.64e-3)
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, lead, "", 0.64e-3)
     assert math.isnan(dt) and not consensus and "beats of the exit's ringing" in why
     # a beat long enough that 0.485 ms is within half of it: the consensus stands
-    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, 0.12e-3, "", 1.2e-3)
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, lead, "", 1.2e-3)
     assert consensus and why == ""
+    # a consensus the entry band does not resolve once a sharp entry's onset lead (here
+    # 1.8 ms, so 1.5/B + lead = 2.1 ms) is allowed for is no interval: refused
+    dt, _, why, consensus, _ = _halves_decision(2.45e-3, halves, per_pass, band, 1.8e-3, "", 0.0)
+    assert math.isnan(dt) and not consensus and "onset lead" in why
 
 
 def test_model_record_whose_bands_time_different_exit_lobes_is_not_sized():

@@ -711,7 +711,7 @@ def halves_gate(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray) -
 
 
 def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarray,
-                     band_e: tuple[float, float], lead_e: float) -> tuple[float, str]:
+                     band_e: tuple[float, float]) -> tuple[float, str]:
     """The odd- and even-pass intervals' consensus when the full average contradicts it.
 
     The full record's interval ``dt`` (s) and the mean m of the halves ``half_dt`` (s,
@@ -721,8 +721,8 @@ def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarr
     does dt; their difference, taken as independent (conservative), sqrt(2) s / sqrt(n).
     When the halves agree with each other (the :func:`halves_gate` acceptance: within
     ``HALVES_Z`` standard errors of their difference, or within ``HALVES_TOLERANCE`` of m),
-    m is an interval the entry band resolves (:func:`entry_resolution_gate`, with the
-    band's onset lead ``lead_e``, s), and dt lies
+    m lies beyond the exit's smear in the entry band (:func:`entry_resolution_gate`
+    without the onset lead: closer, the halves timed the smear, no event), and dt lies
     beyond ``HALVES_Z`` standard errors *and* ``HALVES_TOLERANCE`` of m from it, the full
     average locked on another event (a lobe one beat away) that neither half shows; two
     independent halves agreeing outweigh it. Returns (m, warning) then, else (NaN, '')."""
@@ -736,7 +736,7 @@ def halves_consensus(dt: float, half_dt: tuple[float, float], per_pass: np.ndarr
     se_diff = 2.0 * s / math.sqrt(per_pass.size)
     if not _insignificant(abs(a - b), se_diff, m):
         return math.nan, ""
-    if entry_resolution_gate(m, band_e, lead_e):
+    if entry_resolution_gate(m, band_e, 0.0):
         return math.nan, ""
     se_full = math.sqrt(2.0) * s / math.sqrt(per_pass.size)
     off = abs(dt - m)
@@ -1525,18 +1525,25 @@ def _halves_decision(dt: float, half_dt: tuple[float, float], per_pass: np.ndarr
     ``half_dt`` (s, :func:`split_half_dt`): refused (:func:`halves_gate`, or for the reason
     ``refused`` found before the halves: too few passes or per-pass intervals,
     :func:`exit_lobe_conflict`), or replaced by the halves' consensus
-    (:func:`halves_consensus`, entry band ``band_e`` of onset lead ``lead_e``, s) - refused
-    instead when that moves the interval by more than half a ``beat`` (s, 0 without beats)
-    of the exit's ringing: a lobe ambiguity.
+    (:func:`halves_consensus`) - refused instead when the consensus is an interval the entry
+    band ``band_e`` of onset lead ``lead_e`` (s) does not resolve
+    (:func:`entry_resolution_gate`), or when it moves the interval by more than half a
+    ``beat`` (s, 0 without beats) of the exit's ringing: a lobe ambiguity.
     ``per_pass`` are the finite per-pass intervals (s). Returns (interval (s, NaN when
     refused), its standard error (s) or None, the refusal reason, whether the consensus was
     used, the warnings to show, '; '-joined, or '')."""
     exit_rejected = refused or halves_gate(dt, half_dt, per_pass)
     if exit_rejected:
         return math.nan, None, exit_rejected, False, exit_rejected
-    m_h, why = halves_consensus(dt, half_dt, per_pass, band_e, lead_e)
+    m_h, why = halves_consensus(dt, half_dt, per_pass, band_e)
     if not why:
         return dt, None, "", False, ""
+    unresolved = entry_resolution_gate(m_h, band_e, lead_e)
+    if unresolved:
+        why = (f"the odd and the even passes agree on an entry-exit interval of "
+               f"{m_h * 1e3:.4g} ms against the full average's {dt * 1e3:.4g} ms, and "
+               f"{unresolved}")
+        return math.nan, None, why, False, why
     if beat and abs(m_h - dt) > 0.5 * beat:
         # a lobe apart (exit_lobe_conflict): two halves agreeing do not tell which lobe is
         # the exit, they can share the later one
