@@ -27,14 +27,14 @@ Method
 5. Entry instant: the first significant rise of the averaged entry envelope before the exit,
    found on the (beat-smoothed) average and timed at its half height on the unsmoothed one;
    the step/impulse and split-half checks decide whether it is an entry at all, and an
-   entry closer to the exit than the entry band resolves (1.5/B) is refused
-   (:func:`entry_resolution_gate`). When the exit's largest lobe comes after a first lobe
-   of the same burst that starts clearly after the entry, the exit onset is that first
-   lobe's (:func:`first_lobe_of_burst`); so is it when another candidate timing band's
-   onset comes clearly earlier (beyond 3 combined sigmas: an impact starts its response in
-   every band at once) and the chosen band shows a rise there - tried when the first lobe
-   is not one, or proves to be the entry's own. The same picking on each
-   pass, guided by the average, gives per-pass entry times.
+   entry closer to the exit than the entry band resolves (1.5/B, plus the band's onset lead:
+   a sharp entry reads up to ~0.59/B early) is refused (:func:`entry_resolution_gate`).
+   When the exit's largest lobe comes after a first lobe of the same burst that starts
+   clearly after the entry, the exit onset is that first lobe's (:func:`first_lobe_of_burst`);
+   so is it when another candidate timing band's onset comes clearly earlier (beyond 3
+   combined sigmas: an impact starts its response in every band at once) and the chosen band
+   shows a rise there - tried when the first lobe is not one, or proves to be the entry's
+   own. The same picking on each pass, guided by the average, gives per-pass entry times.
 6. The interval is measured again on the odd and on the even passes
    (:func:`split_half_dt`); a significant disagreement beyond 10 % of dt (the halves time
    different events, and nothing in the record tells which is the impact) leaves the
