@@ -568,8 +568,9 @@ def test_robust_entry_closer_than_the_entry_band_resolves_is_refused():
     assert 1 / (wide.parameters["entry_band"][1] - wide.parameters["entry_band"][0]) < dt
     narrow = get_detector("robust", entry_band=(1000.0, 3000.0)).detect(rec.signal, fs, ctx)
     assert math.isnan(narrow.dt_best)
-    # (the entry is timed half a rise into its own rise: the band resolves 1.5/B = 0.75 ms)
-    assert "1.5/B = 0.75 ms" in narrow.extra["entry_rejected_reason"]
+    # (the entry is timed half a rise into its own rise, and a sharp entry reads 0.59/B
+    # early: the band resolves 1.5/B + 0.30 ms = 1.05 ms)
+    assert "1.5/B + its onset lead = 1.05 ms" in narrow.extra["entry_rejected_reason"]
 
 
 def test_first_lobe_of_burst_walks_back_over_separate_lobes_only():
