@@ -30,6 +30,7 @@ from .kinematics import FaultFrequencies, check_rpm, fault_frequencies
 from .progress import ProgressCallback, check_cancel, report
 from .signal import Signal
 from .sizing import (
+    CALIBRATION_MIN_MEASURED,
     CALIBRATION_REPLICATES,
     DEFAULT_CALIBRATION_SEED,
     KINEMATIC_TOLERANCE,
@@ -464,6 +465,7 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
                    calibration_coarse_replicates=info["coarse_replicates"],
                    calibration_rejected_mm=info["rejected_mm"],
                    calibration_off_kinematics_mm=info["off_kinematics_mm"],
+                   calibration_censored_mm=info["censored_mm"],
                    calibration_points=[[a, b if math.isfinite(b) else None] for a, b in
                                        zip(info["points_mm"], info["points_dt_s"],
                                            strict=True)])
@@ -474,6 +476,13 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
                         + f" mm left out: the detector read them more than "
                         f"{KINEMATIC_TOLERANCE:.0%} from their own kinematic interval (a "
                         "failed detection on that simulated record)")
+    if info["censored_mm"]:
+        warnings.append("model calibration: simulated sizes "
+                        + ", ".join(f"{v:.2f}" for v in sorted(info["censored_mm"]))
+                        + f" mm left out: the detector measured fewer than "
+                        f"{CALIBRATION_MIN_MEASURED:.0%} of their runs (it does not measure "
+                        "that size at these conditions, and the runs it did measure are the "
+                        "ones read long)")
     if info["rejected_mm"]:
         warnings.append("model calibration: simulated sizes "
                         + ", ".join(f"{v:.2f}" for v in info["rejected_mm"])

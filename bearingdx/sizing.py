@@ -432,6 +432,12 @@ KINEMATIC_TOLERANCE = 0.3
 #: calibrated size's seed-to-seed scatter on model records fell from 0.77 to 0.45 % sd
 #: (median of 10 records; docs/diagnosis.md, "Fifth round").
 CALIBRATION_REPLICATES = 5
+#: Least fraction of a calibration length's simulated runs the detector must measure for the
+#: length to be a point of the curve. Near the detector's resolution at a record's conditions
+#: most runs are refused; the few that pass are those whose entry read early or exit late
+#: (the ones that cleared the resolution gate), so their dt is not the detector's typical
+#: reading at that length but a selected, long one (docs/diagnosis.md, "Eleventh round").
+CALIBRATION_MIN_MEASURED = 0.5
 #: First seed of the calibration's simulated records (analyze, the GUI's default).
 DEFAULT_CALIBRATION_SEED = 1000
 #: Most simulated records per calibration length a user may ask for.
@@ -701,11 +707,13 @@ def monotone_subset(lengths: np.ndarray, dt: np.ndarray) -> np.ndarray:
 def _replicated_points(measure, simulator, lengths, depth, replicates: int, seed: int,
                        detector: str, workers: int, progress, cancel
                        ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray,
-                                  list[float]]:
+                                  list[float], list[float]]:
     """Each length simulated ``replicates`` times (independent seeds); the median of the
-    finite dt per length (NaN when every run failed), each length's finite runs, the median
-    kinematic interval per length (NaN when the simulator does not give it) and the length of
-    every run dropped off its kinematics (:func:`calibration_curve`)."""
+    finite dt per length (NaN when fewer than :data:`CALIBRATION_MIN_MEASURED` of the runs
+    were measured: censored), each length's finite runs (none for a censored length), the
+    median kinematic interval per length (NaN when the simulator does not give it), the
+    length of every run dropped off its kinematics (:func:`calibration_curve`) and the
+    censored lengths at which some run was measured."""
     reps = max(1, int(replicates))
     Ls = [float(v) for v in lengths]
     curve = calibration_curve(measure, simulator, [v for v in Ls for _ in range(reps)], depth,
@@ -713,17 +721,20 @@ def _replicated_points(measure, simulator, lengths, depth, replicates: int, seed
                               progress=progress, cancel=cancel)
     kin = curve.kinematic_dt if curve.kinematic_dt is not None else np.full(curve.dt.size,
                                                                              math.nan)
-    out, runs, truth = [], [], []
+    out, runs, truth, censored = [], [], [], []
     for L in Ls:
         at = curve.lengths == L
         v = curve.dt[at & np.isfinite(curve.dt)]
+        if v.size and v.size < CALIBRATION_MIN_MEASURED * reps:
+            censored.append(L)
+            v = v[:0]
         out.append(float(np.median(v)) if v.size else math.nan)
         runs.append(v)
         k = kin[at & np.isfinite(kin)]
         truth.append(float(np.median(k)) if k.size else math.nan)
     off = ([] if curve.off_kinematics is None else
            [float(v) for v in curve.lengths[curve.off_kinematics]])
-    return np.array(Ls), np.array(out), runs, np.array(truth), off
+    return np.array(Ls), np.array(out), runs, np.array(truth), off, censored
 
 
 def replicate_scatter(runs: list[np.ndarray]) -> tuple[float, int]:
@@ -755,7 +766,10 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
        docs/diagnosis.md, "Fourth round").
        A run whose detection lies more than :data:`KINEMATIC_TOLERANCE` from its own
        kinematic interval (when the simulator gives it) counts as failed
-       (``info["off_kinematics_mm"]`` lists their lengths).
+       (``info["off_kinematics_mm"]`` lists their lengths). A length at which fewer than
+       :data:`CALIBRATION_MIN_MEASURED` of the runs were measured is censored, no point
+       (``info["censored_mm"]``): the detector does not measure that size at these
+       conditions, and the runs it did measure are a selection.
     2. Points that break the physical rise of dt with L are rejected
        (:func:`monotone_subset`): failed detections on those simulated records.
     3. ``n_refine`` lengths inside the bracket of the kept points that holds ``dt_measured``
@@ -771,17 +785,17 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
 
     ``workers``: threads for the simulated runs (:func:`calibration_curve`).
 
-    Returns the curve (every simulated length; NaN dt where a point was rejected or every
-    run failed) and a dict of what was done (for the output).
+    Returns the curve (every simulated length; NaN dt where a point was rejected, censored
+    or every run failed) and a dict of what was done (for the output).
     """
     def sub(lo: float, hi: float):
         return (None if progress is None else
                 (lambda f, m: report(progress, lo + (hi - lo) * f, m)))
 
-    Lc, dc, _, kc, off = _replicated_points(measure, simulator,
+    Lc, dc, _, kc, off, cens = _replicated_points(measure, simulator,
                                             sorted(float(v) for v in lengths), depth,
-                                            coarse_replicates, seed, detector, workers,
-                                            sub(0.0, 0.5), cancel)
+                                                  coarse_replicates, seed, detector,
+                                                  workers, sub(0.0, 0.5), cancel)
     L_all, d_all, k_all = list(Lc), list(dc), list(kc)
     info: dict[str, Any] = {"coarse_mm": (Lc * 1e3).tolist(),
                             "coarse_dt_s": [float(v) for v in dc],
@@ -817,13 +831,14 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
         if lo is None or hi is None:
             break
         new = np.linspace(lo, hi, n_refine + 2)[1:-1]
-        Lr, dr, runs, kr, off_r = _replicated_points(
+        Lr, dr, runs, kr, off_r, cens_r = _replicated_points(
             measure, simulator, new, depth, replicates, seed + 7919 * (rnd + 1), detector,
             workers, sub(0.5 + 0.25 * rnd, 0.75 + 0.25 * rnd), cancel)
         L_all += list(Lr)
         d_all += list(dr)
         k_all += list(kr)
         off += off_r
+        cens += cens_r
         info["refined_mm"] += (Lr * 1e3).tolist()
         s_r, dof_r = replicate_scatter(runs)
         if dof_r:  # pooled over both rounds
@@ -837,6 +852,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     dropped = sorted(set(np.flatnonzero(np.isfinite(da)).tolist()) - set(keep.tolist()))
     info["rejected_mm"] = [float(La[i]) * 1e3 for i in dropped]
     info["off_kinematics_mm"] = [v * 1e3 for v in off]
+    info["censored_mm"] = [v * 1e3 for v in cens]
     info["points_mm"] = (La * 1e3).tolist()
     info["points_dt_s"] = [float(v) for v in da]
     report(progress, 1.0, "calibration done")
@@ -866,8 +882,8 @@ CALIBRATION_SLOPE_BAND = (0.5, 4.0)
 def _unsized_neighbours(curve: CalibrationCurve, length: float | None
                         ) -> tuple[float, float] | None:
     """The simulated sizes (m) next to ``length`` (m) on either side when the calibration
-    kept no point at either of them (NaN: every run refused, off its kinematics, or breaking
-    the rise of dt with L), else None."""
+    kept no point at either of them (NaN: most or all runs refused or off their kinematics,
+    or breaking the rise of dt with L), else None."""
     if length is None:
         return None
     below = curve.lengths[curve.lengths <= length]
@@ -911,9 +927,12 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
       calibration says nothing and ``geometric`` is kept.
     * outside: a measured dt longer than every simulated size gives (beyond the replicate
       scatter) is not explained by the model: not resolvable. So is one whose geometric size
-      lies between two simulated sizes at which the calibration kept no point (every
-      simulated run refused or a failed detection: the detector does not measure spalls of
-      that size at these conditions). Otherwise, outside the curve, ``geometric`` is kept.
+      lies between two simulated sizes at which the calibration kept no point (most or all
+      simulated runs refused or failed detections: the detector does not measure spalls of
+      that size at these conditions), and so is a dt shorter than the smallest measured
+      simulated size gives when the calibration measured no smaller one: the spall is below
+      the detector's resolution at these conditions, and that size is the bound
+      (``min_resolvable``). Otherwise, outside the curve, ``geometric`` is kept.
     * precision: a calibrated 1-sigma uncertainty above ``max_relative_uncertainty`` of the
       size: not resolvable (the record does not pin the size).
 
@@ -924,9 +943,11 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
         return geometric
     cal = curve.to_dict()
 
-    def refuse(why: str, comp: dict[str, float] | None = None) -> SpallSize:
+    def refuse(why: str, comp: dict[str, float] | None = None,
+               bound: float | None = None) -> SpallSize:
         return SpallSize(None, None, geometric.regime, "model-calibrated", False,
-                         geometric.min_resolvable, geometric.dt, geometric.dt_stderr,
+                         geometric.min_resolvable if bound is None else bound,
+                         geometric.dt, geometric.dt_stderr,
                          geometric.omega_cage, geometric.cage_source, comp or {}, None,
                          geometric.notes + (f"not sized: {why}",), cal, geometric.exit_model)
 
@@ -954,11 +975,21 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
         if gap is not None:
             return refuse(f"the detector measured none of the simulated records next to "
                           f"the geometric {geometric.length * 1e3:.3g} mm (at "
-                          f"{gap[0] * 1e3:.3g} and {gap[1] * 1e3:.3g} mm every simulated run "
-                          "was refused or left out as a failed detection): at this record's "
+                          f"{gap[0] * 1e3:.3g} and {gap[1] * 1e3:.3g} mm most or all simulated "
+                          "runs were refused or left out as failed detections): at this record's "
                           "conditions it does not measure spalls of that size, so the model "
                           "does not confirm the measured interval (model calibration did not "
                           "bracket the measured interval)")
+        order = np.argsort(curve.lengths, kind="stable")
+        measured = order[np.isfinite(curve.dt[order])]
+        if measured.size and measured[0] != order[0] and dt < curve.dt[measured[0]]:
+            L0, d0 = float(curve.lengths[measured[0]]), float(curve.dt[measured[0]])
+            return refuse(f"the measured interval {dt * 1e3:.3g} ms is shorter than the "
+                          f"detector reads on the smallest simulated size it measures at this "
+                          f"record's conditions ({d0 * 1e3:.3g} ms at {L0 * 1e3:.3g} mm), and "
+                          "it measured none of the smaller ones: the spall is below what the "
+                          f"detector resolves here, ~{L0 * 1e3:.3g} mm (model calibration did "
+                          "not bracket the measured interval)", bound=L0)
         return keep_geometric("model calibration did not bracket the measured interval; "
                               "geometric size kept")
     notes = geometric.notes

@@ -120,6 +120,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offse
                               n_replicates=info["replicates"])
         out.update(cal_rejected_mm=info["rejected_mm"], cal_refined_mm=info["refined_mm"],
                    cal_off_kinematics_mm=info["off_kinematics_mm"],
+                   cal_censored_mm=info["censored_mm"],
                    cal_points=list(zip(info["points_mm"], info["points_dt_s"], strict=True)),
                    cal_curve=curve.to_dict())
         out.update(cal_mm=cal.length * 1e3 if cal.length else None, cal_method=cal.method,

@@ -260,6 +260,43 @@ def test_robust_calibration_searches_past_the_last_good_point():
     assert cal.length == pytest.approx(true_L, rel=0.01)
 
 
+def test_calibration_length_the_detector_mostly_refuses_is_censored():
+    # near its resolution the detector refuses most simulated records of a size; the few it
+    # measures are the ones read long (here +60 %), so that size is no point of the curve:
+    # a record reading that long interval is below what the detector resolves, not 1.8 mm
+    from bearingdx.errors import ParameterError
+    from bearingdx.sizing import robust_calibration_curve, size_calibrated, size_from_interval
+
+    v = 2 * math.pi * fault_frequencies(B, RPM).ftf * B.outer_race_radius
+    lengths = np.geomspace(0.3e-3, 6e-3, 6)  # 0.3, 0.55, 0.99, 1.81, 3.30, 6.0 mm
+
+    def simulator(length, depth, seed):
+        return np.array([length, seed], dtype=float), FS
+
+    def detector(refused_of_5: int):
+        def measure(x, fs):
+            length, seed = x  # the 5 runs of a length have consecutive seeds
+            if length < 1.5e-3 or (length < 2.5e-3 and seed % 5 < refused_of_5):
+                raise ParameterError("not resolved")
+            return (1.6 if length < 2.5e-3 else 1.0) * length / (2 * v)
+        return measure
+
+    dt = 1.6 * lengths[3] / (2 * v)
+    curve, info = robust_calibration_curve(detector(3), simulator, lengths, DEPTH, dt,
+                                           seed=5, n_refine=0)
+    assert info["censored_mm"] == [pytest.approx(lengths[3] * 1e3)]
+    assert not np.isfinite(curve.dt[curve.lengths == lengths[3]]).any()
+    geo = size_from_interval(dt, bearing=B, fs=FS, rpm=RPM, regime="bridged")
+    cal = size_calibrated(geo, curve, FS)
+    assert not cal.resolvable and cal.min_resolvable == pytest.approx(lengths[4])
+    assert any("below what the detector resolves here" in n for n in cal.notes)
+    # with 3 of the 5 runs measured the length is a point of the curve
+    curve, info = robust_calibration_curve(detector(2), simulator, lengths, DEPTH, dt,
+                                           seed=5, n_refine=0)
+    assert info["censored_mm"] == []
+    assert curve.dt[curve.lengths == lengths[3]] == pytest.approx(dt)
+
+
 def test_record_to_record_scatter_enters_the_calibrated_uncertainty():
     # the stand-in detector adds a seeded spread of 50 us to the exact bridged interval: the
     # pooled replicate std estimates it, and the calibrated uncertainty carries

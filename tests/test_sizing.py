@@ -481,10 +481,21 @@ def test_size_between_simulated_sizes_the_detector_did_not_measure_is_not_sized(
     cal = size_calibrated(geo, CalibrationCurve(Lg, d, "x"), _FS_C, bearing=B)
     assert not cal.resolvable and cal.length is None
     assert any("measured none of the simulated records next to" in n for n in cal.notes)
-    # one measured neighbour (1.8 mm sized): below the curve, the geometric size is kept
+    # one measured neighbour (1.8 mm) and none smaller: the record's interval is shorter than
+    # the detector reads on any size it measures here, so the spall is below what it
+    # resolves at these conditions, and 1.8 mm is the bound
     d[2] = _bridged_dt(1.8e-3)
     cal = size_calibrated(geo, CalibrationCurve(Lg, d, "x"), _FS_C, bearing=B)
-    assert cal.resolvable and cal.method == "geometric" and cal.length == geo.length
+    assert not cal.resolvable and cal.length is None
+    assert cal.min_resolvable == pytest.approx(1.8e-3)
+    assert any("below what the detector resolves here" in n for n in cal.notes)
+    # every simulated size measured and the record shorter than the smallest: the curve does
+    # not reach down that far, and the geometric size is kept
+    d = np.array([_bridged_dt(v) for v in Lg])
+    small = _geo_for(0.4e-3)
+    assert small.resolvable
+    cal = size_calibrated(small, CalibrationCurve(Lg, d, "x"), _FS_C, bearing=B)
+    assert cal.resolvable and cal.method == "geometric" and cal.length == small.length
 
 
 def test_calibration_floor_points_near_the_measured_dt_make_it_ambiguous():
