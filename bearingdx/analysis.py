@@ -481,8 +481,8 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
                         + ", ".join(f"{v:.2f}" for v in sorted(info["censored_mm"]))
                         + f" mm left out: the detector measured fewer than "
                         f"{CALIBRATION_MIN_MEASURED:.0%} of their runs (it does not measure "
-                        "that size at these conditions, and the runs it did measure are the "
-                        "ones read long)")
+                        "that size at these conditions, and the runs it did measure are a "
+                        "selection: those that cleared its gates, read long)")
     if info["rejected_mm"]:
         warnings.append("model calibration: simulated sizes "
                         + ", ".join(f"{v:.2f}" for v in info["rejected_mm"])

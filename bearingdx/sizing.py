@@ -792,10 +792,9 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
         return (None if progress is None else
                 (lambda f, m: report(progress, lo + (hi - lo) * f, m)))
 
-    Lc, dc, _, kc, off, cens = _replicated_points(measure, simulator,
-                                            sorted(float(v) for v in lengths), depth,
-                                                  coarse_replicates, seed, detector,
-                                                  workers, sub(0.0, 0.5), cancel)
+    Lc, dc, _, kc, off, cens = _replicated_points(
+        measure, simulator, sorted(float(v) for v in lengths), depth, coarse_replicates, seed,
+        detector, workers, sub(0.0, 0.5), cancel)
     L_all, d_all, k_all = list(Lc), list(dc), list(kc)
     info: dict[str, Any] = {"coarse_mm": (Lc * 1e3).tolist(),
                             "coarse_dt_s": [float(v) for v in dc],

@@ -55,6 +55,14 @@ def _model_record(length, rpm, fs, depth, snr, seed, slip=0.0, end_speed=None):
                         snr_db=snr)
 
 
+def _perturbed_model_record(kind, length, rpm, fs, depth, snr, seed, slip=0.0):
+    """:func:`_model_record` with the effect ``kind`` it lacks added
+    (:func:`~bearingdx.detectors.synthetic.perturb`). Returns (record, simulation)."""
+    from bearingdx.detectors.synthetic import perturb
+
+    sim = _model_record(length, rpm, fs, depth, snr, seed, slip=slip)
+    return perturb(sim.signal.channel(0), fs, kind, shaft_hz=rpm / 60.0, seed=seed), sim
+
 
 CASES = [  # fs, rpm, dt (s), snr dB
     (48000, 1000, 0.5e-3, 20),
@@ -788,12 +796,10 @@ def test_model_record_whose_first_lobe_walk_leaves_the_exit_band_keeps_its_exit(
     # where the 2-4 kHz exit band's power is 2 % of the exit's. Walking back to it read the
     # interval 1.61 ms for a true 2.49 ms (-33 % in length); the exit band does not show it,
     # so the exit stays at the re-contact
-    from bearingdx.detectors.synthetic import perturb
-
     rpm, fs, depth = 1594.0, 48000.0, 1.25e-3
     ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
-    sim = _model_record(4.11e-3, rpm, fs, depth, 5.8, seed=7, slip=0.015)
-    x = perturb(sim.signal.channel(0), fs, "resonance", shaft_hz=rpm / 60, seed=7)
+    x, sim = _perturbed_model_record("resonance", 4.11e-3, rpm, fs, depth, 5.8, seed=7,
+                                     slip=0.015)
     hits = get_detector("robust").detect(x, fs, ctx)
     assert any("not shown by the exit band" in w for w in hits.warnings)
     assert hits.dt_best == pytest.approx(sim.events.impulse_interval, rel=0.05)
@@ -865,12 +871,9 @@ def test_model_record_whose_true_interval_the_entry_band_does_not_resolve_is_ref
     # 0.50 ms is below what its 0.69-2.5 kHz entry band resolves (1.5/B = 0.83 ms), but the
     # entry read 0.22 ms early and the exit 0.10 ms late gave 0.84 ms, just past 1.5/B, and a
     # size 47 % too large. Less the band's onset lead (0.33 ms) it is not resolved
-    from bearingdx.detectors.synthetic import perturb
-
     rpm, fs, depth = 1442.0, 20000.0, 1.25e-3
     ctx = DetectionContext.create(BEARING, rpm, spall_depth=depth)
-    sim = _model_record(1.03e-3, rpm, fs, depth, 9.9, seed=4, slip=0.001)
-    x = perturb(sim.signal.channel(0), fs, "shaft", shaft_hz=rpm / 60.0, seed=4)
+    x, _ = _perturbed_model_record("shaft", 1.03e-3, rpm, fs, depth, 9.9, seed=4, slip=0.001)
     hits = get_detector("robust").detect(x, fs, ctx)
     assert not math.isfinite(hits.dt_best)
     assert any("onset lead" in w for w in hits.warnings)
