@@ -921,9 +921,11 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
     * slope: with the ``bearing`` (for r_0; omega_c from ``geometric``) a solution counts
       only where the bracketing simulated points' secant dL/d(dt) lies in
       :data:`CALIBRATION_SLOPE_BAND` x r_0 omega_c. When every solution is flatter, the
-      size is *not resolvable* (the detector gives this dt for a range of sizes); when every
-      one is steeper (the detector switched events between two simulated sizes), the
-      calibration says nothing and ``geometric`` is kept.
+      size is *not resolvable* (the detector gives this dt for a range of sizes); so it is
+      when every one is steeper: the detector switched events between two simulated sizes,
+      and the record, of a size between them, may span either event (the geometric size
+      kept so was off by 17 and 53 % on the only two model records where it happened;
+      docs/diagnosis.md, "Twelfth round").
     * outside: a measured dt longer than every simulated size gives (beyond the replicate
       scatter) is not explained by the model: not resolvable. So is one whose geometric size
       lies between two simulated sizes at which the calibration kept no point (most or all
@@ -1005,11 +1007,12 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
                     f"{slopes} x r0 omega_c, above {CALIBRATION_SLOPE_BAND[1]:g}): the "
                     "detector gives this interval on simulated records of a range of sizes, "
                     "so the interval does not determine the size")
-            return keep_geometric(
-                f"model calibration rejected: the curve is steeper than the kinematics allow "
-                f"at the measured interval (local dL/d(dt) {slopes} x r0 omega_c, below "
-                f"{CALIBRATION_SLOPE_BAND[0]:g}: the detector switched events between two "
-                "simulated sizes); geometric size kept")
+            return refuse(
+                f"the calibration curve is steeper than the kinematics allow at the measured "
+                f"interval (local dL/d(dt) {slopes} x r0 omega_c, below "
+                f"{CALIBRATION_SLOPE_BAND[0]:g}): the detector switched events between the "
+                "simulated sizes next to it, so which event the record's interval spans is "
+                "not known")
         if len(good) < len(sols):
             notes = notes + (f"{len(sols) - len(good)} of {len(sols)} calibration solutions "
                              "dropped: their local slope is outside the kinematic range",)

@@ -433,9 +433,10 @@ def test_flat_calibration_curve_gives_not_resolvable():
     assert not cal2.resolvable and any("does not" in n for n in cal2.notes)
 
 
-def test_steep_jump_in_the_curve_keeps_the_geometric_size():
+def test_steep_jump_in_the_curve_is_not_sized():
     # between 2 and 2.5 mm the simulated detections switch events (dt jumps by 2 ms): no
-    # ball path gives dL/d(dt) = 0.5 mm / 2 ms = 0.25 m/s << v / 2
+    # ball path gives dL/d(dt) = 0.5 mm / 2 ms = 0.25 m/s << v / 2. A record between them may
+    # span either event, so neither the calibration nor the geometric size stands
     from bearingdx.sizing import CalibrationCurve
 
     Lg = np.array([1.0, 1.5, 2.0, 2.5, 3.0]) * 1e-3
@@ -447,8 +448,9 @@ def test_steep_jump_in_the_curve_keeps_the_geometric_size():
     geo = size_from_interval(dt, bearing=B, fs=_FS_C, rpm=_RPM_C, regime="bridged",
                              dt_stderr=1e-6)
     cal = size_calibrated(geo, curve, _FS_C, bearing=B)
-    assert cal.method == "geometric" and cal.length == geo.length
-    assert any("steeper than the kinematics" in n for n in cal.notes)
+    assert not cal.resolvable and cal.length is None and cal.method == "model-calibrated"
+    assert any(n.startswith("not sized:") and "steeper than the kinematics" in n
+               for n in cal.notes)
 
 
 def test_interval_longer_than_the_model_gives_is_not_sized():
