@@ -934,6 +934,8 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
       simulated size gives when the calibration measured no smaller one: the spall is below
       the detector's resolution at these conditions, and that size is the bound
       (``min_resolvable``). Otherwise, outside the curve, ``geometric`` is kept.
+    * unmeasured: a calibrated size between two simulated sizes at which the calibration
+      kept no point (a piece spanning them) is not resolvable, as the geometric one above.
     * precision: a calibrated 1-sigma uncertainty above ``max_relative_uncertainty`` of the
       size: not resolvable (the record does not pin the size).
 
@@ -951,6 +953,13 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
                          geometric.dt, geometric.dt_stderr,
                          geometric.omega_cage, geometric.cage_source, comp or {}, None,
                          geometric.notes + (f"not sized: {why}",), cal, geometric.exit_model)
+
+    def unmeasured_here(what: str, length: float, gap: tuple[float, float]) -> str:
+        return (f"the detector measured none of the simulated records next to the {what} "
+                f"{length * 1e3:.3g} mm (at {gap[0] * 1e3:.3g} and {gap[1] * 1e3:.3g} mm most "
+                "or all simulated runs were refused or left out as failed detections): at this "
+                "record's conditions it does not measure spalls of that size, so the model "
+                "does not confirm the measured interval")
 
     def keep_geometric(why: str) -> SpallSize:
         return SpallSize(**{**geometric.__dict__, "notes": geometric.notes + (why,),
@@ -974,13 +983,8 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
                           "not bracket the measured interval)")
         gap = _unsized_neighbours(curve, geometric.length)
         if gap is not None:
-            return refuse(f"the detector measured none of the simulated records next to "
-                          f"the geometric {geometric.length * 1e3:.3g} mm (at "
-                          f"{gap[0] * 1e3:.3g} and {gap[1] * 1e3:.3g} mm most or all simulated "
-                          "runs were refused or left out as failed detections): at this record's "
-                          "conditions it does not measure spalls of that size, so the model "
-                          "does not confirm the measured interval (model calibration did not "
-                          "bracket the measured interval)")
+            return refuse(unmeasured_here("geometric", geometric.length, gap)
+                          + " (model calibration did not bracket the measured interval)")
         order = np.argsort(curve.lengths, kind="stable")
         measured = order[np.isfinite(curve.dt[order])]
         if measured.size and measured[0] != order[0] and dt < curve.dt[measured[0]]:
@@ -1040,6 +1044,11 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
             sols = [pick]
             cross_scatter = line[2]
     L, dldt, ambiguity = _combine_solutions(sols)
+    # a piece can span simulated sizes the detector did not measure: the record, measured
+    # at such a size, is then one of the few runs that pass there - a selection
+    gap = _unsized_neighbours(curve, L)
+    if gap is not None:
+        return refuse(unmeasured_here("calibrated", L, gap))
     su = speed_uncertainty if speed_uncertainty is not None else (
         0.002 if geometric.cage_source == "measured BPFO" else 0.01)
     comp = {

@@ -500,6 +500,27 @@ def test_size_between_simulated_sizes_the_detector_did_not_measure_is_not_sized(
     assert cal.resolvable and cal.method == "geometric" and cal.length == small.length
 
 
+def test_calibrated_size_between_sizes_the_detector_did_not_measure_is_not_sized():
+    # the piece from 1.0 to 3.0 mm spans the measured dt, but at 1.5 and 2.0 mm the
+    # detector measured (almost) none of the simulated records: a record it measured there
+    # is one of the few that pass, so the calibrated 1.8 mm is not confirmed (s222 #2 of the
+    # model campaign: +14.9 % so)
+    from bearingdx.sizing import CalibrationCurve
+
+    Lg = np.array([0.5, 1.0, 1.5, 2.0, 3.0, 6.0]) * 1e-3
+    d = np.array([_bridged_dt(v) for v in Lg])
+    d[2:4] = np.nan
+    geo = _geo_for(1.8e-3)
+    cal = size_calibrated(geo, CalibrationCurve(Lg, d, "x"), _FS_C, bearing=B)
+    assert not cal.resolvable and cal.length is None and cal.method == "model-calibrated"
+    assert any(n.startswith("not sized:") and "next to the calibrated" in n for n in cal.notes)
+    # one of the two neighbours measured: sized, on the same piece
+    d[3] = _bridged_dt(2.0e-3)
+    cal = size_calibrated(geo, CalibrationCurve(Lg, d, "x"), _FS_C, bearing=B)
+    assert cal.resolvable and cal.method == "model-calibrated"
+    assert cal.length == pytest.approx(1.8e-3, rel=0.02)
+
+
 def test_calibration_floor_points_near_the_measured_dt_make_it_ambiguous():
     # a rising piece gives a clean local solution at 1.2 mm, but the simulated 0.3 and 0.6 mm
     # runs (a detector floor, non-monotone) gave the measured dt too, within its 2 sigma:
