@@ -42,6 +42,7 @@ from .sizing import (
     size_detections,
     size_from_interval,
 )
+from .snr import matched_snr_db
 
 DEFAULT_BEARING = "cwru-de-6205"
 DEFAULT_LOAD_N = 500.0
@@ -169,19 +170,6 @@ def _simulator(bearing: Bearing, rpm: float, load_n: float, fs: float, duration:
         return sim.signal.channel(0), sim.signal.fs, sim.events.impulse_interval
 
     return run
-
-
-def estimate_snr_db(x: np.ndarray, fs: float, band: tuple[float, float]) -> float:
-    """Rough SNR (dB) of a record: power of the impulsive part over the Gaussian floor of
-    the band envelope (median-based). Used only to give calibration runs similar noise."""
-    from .detectors._dsp import envelope
-
-    e2 = envelope(x - x.mean(), fs, band) ** 2
-    noise = float(np.median(e2)) / math.log(2)  # median of an exponential = mean ln 2
-    total = float(np.mean((x - x.mean()) ** 2))
-    if noise <= 0 or total <= noise:
-        return 40.0
-    return float(10 * math.log10(max(total - noise, 1e-30) / noise))
 
 
 def analyze(
@@ -431,10 +419,16 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
             fixed.setdefault(key, detections.parameters[key])
     cal_det = reg.create(detector, **fixed)
     exit_band = detections.parameters.get("exit_band") or diag.band_hz
-    snr = estimate_snr_db(x, fs, tuple(exit_band))
     slip = 0.0
     if options.get("measured_bpfo_hz"):
         slip = max(0.0, min(0.2, 1 - options["measured_bpfo_hz"] / ctx.fault_frequencies.bpfo))
+    # the simulated records get the noise at which the model's record of the geometric size
+    # shows the measured record's in-band impulse-to-floor ratio
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("ignore")
+        clean, _, _ = _simulator(brg, rpm, load_n, fs, duration, model, None, slip)(
+            size.length, depth, settings.seed)
+    snr = matched_snr_db(x, fs, tuple(exit_band), clean, seed=settings.seed)
     sim = _simulator(brg, rpm, load_n, fs, duration, model, snr, slip)
     lengths = (np.asarray(sizes_mm, dtype=float) * 1e-3 if sizes_mm else
                default_candidates(size.length, bearing=brg))

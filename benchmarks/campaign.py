@@ -3,7 +3,8 @@
 For each case (spall length, rpm, fs, SNR, slip, depth, perturbation) a record is simulated
 with :func:`bearingdx.simulate.simulate` (kinematic ground truth), the robust detector runs
 on it, and the spall is sized geometrically (the regime the physics implies for the depth) and
-model-calibrated (simulations of the *nominal* model at the measured conditions, same
+model-calibrated (simulations of the *nominal* model at the measured conditions - the noise
+matched to the record as ``analyze`` does, :func:`bearingdx.snr.matched_snr_db` - same
 detector, through :func:`bearingdx.sizing.robust_calibration_curve` as ``analyze`` does:
 5 runs per candidate, points breaking the rise of dt with L rejected, 3 refined candidates
 next to the solution). Reports the relative errors (median, max) of both; a case whose
@@ -34,8 +35,8 @@ from collections import Counter
 import numpy as np
 
 
-def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offset: int = 0
-             ) -> dict:
+def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offset: int = 0,
+             calibration_snr: str = "matched") -> dict:
     from bearingdx.bearings import get_bearing
     from bearingdx.defects import OuterRaceSpall
     from bearingdx.detectors import DetectionContext, get_detector
@@ -99,26 +100,37 @@ def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offse
                               smooth=hits.parameters["smooth"])
         slip = max(0.0, 1 - bpfo / ctx.fault_frequencies.bpfo) if bpfo else 0.0
         op_c = OperatingPoint(rpm, case.get("load_n", 500.0), slip=slip)
+        cal_seed = 1000 + case["seed"] + cal_seed_offset
 
-        def simulator(length, d, seed):
+        def simulator(length, d, seed, snr_db):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 s = simulate(b, op_c, OuterRaceSpall(length, d), fs=fs,
-                             duration=min(duration, 1.0), seed=seed, snr_db=snr)
+                             duration=min(duration, 1.0), seed=seed, snr_db=snr_db)
             return s.signal.channel(0), fs, s.events.impulse_interval
+
+        cal_snr = snr
+        if calibration_snr == "matched":  # as analyze() does: the record's noise unknown
+            from bearingdx.snr import matched_snr_db
+
+            cal_snr = matched_snr_db(x, fs, tuple(hits.parameters["exit_band"]),
+                                     simulator(geo.length, depth, cal_seed, None)[0],
+                                     seed=cal_seed)
 
         # the calibration analyze() uses: failed simulated detections rejected, replicated
         # refinement next to the solution
         curve, info = robust_calibration_curve(
-            lambda sx, sfs: fixed.detect(sx, sfs, ctx).dt_best, simulator,
-            default_candidates(geo.length, bearing=b), depth, geo.dt,
-            seed=1000 + case["seed"] + cal_seed_offset, n_refine=3)
+            lambda sx, sfs: fixed.detect(sx, sfs, ctx).dt_best,
+            lambda length, d, seed: simulator(length, d, seed, cal_snr),
+            default_candidates(geo.length, bearing=b), depth, geo.dt, seed=cal_seed,
+            n_refine=3)
         scatter = info["replicate_dt_std_s"]
         cal = size_calibrated(geo, curve, fs, depth=depth, ball_radius=b.ball_diameter / 2,
                               bearing=b,
                               dt_scatter=scatter if math.isfinite(scatter) else None,
                               n_replicates=info["replicates"])
-        out.update(cal_rejected_mm=info["rejected_mm"], cal_refined_mm=info["refined_mm"],
+        out.update(cal_snr_db=cal_snr, cal_rejected_mm=info["rejected_mm"],
+                   cal_refined_mm=info["refined_mm"],
                    cal_off_kinematics_mm=info["off_kinematics_mm"],
                    cal_censored_mm=info["censored_mm"],
                    cal_points=list(zip(info["points_mm"], info["points_dt_s"], strict=True)),
@@ -253,6 +265,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-calibrate", action="store_true")
     ap.add_argument("--calibration-seeds", type=int, default=1, metavar="K",
                     help="calibrate each case with K simulation seeds (its scatter)")
+    ap.add_argument("--calibration-snr", choices=("matched", "true"), default="matched",
+                    help="noise of the calibration's simulated records: matched to the record "
+                         "as analyze() does (default), or the case's true SNR")
     ap.add_argument("--json", help="write all rows and the summary here")
     ap.add_argument("--smoke", action="store_true",
                     help="CI: one short case without calibration, to check the script runs")
@@ -266,10 +281,12 @@ def main(argv=None) -> int:
         a.n, a.duration, a.no_calibrate = 1, 0.3, True
     rows = []
     for c in cases(a.n, a.seed, not a.no_perturbations):
-        r = run_case(c, a.duration, calibrate=not a.no_calibrate)
+        r = run_case(c, a.duration, calibrate=not a.no_calibrate,
+                     calibration_snr=a.calibration_snr)
         if not a.no_calibrate and a.calibration_seeds > 1:
             r["cal_err_pct_by_seed"] = [r.get("cal_err_pct")] + [
-                run_case(c, a.duration, cal_seed_offset=10000 * k).get("cal_err_pct")
+                run_case(c, a.duration, cal_seed_offset=10000 * k,
+                         calibration_snr=a.calibration_snr).get("cal_err_pct")
                 for k in range(1, a.calibration_seeds)]
         rows.append(r)
         print(f"L={c['length_mm']:.2f} rpm={c['rpm']:.0f} fs={c['fs']:.0f} snr={c['snr_db']:.0f} "
