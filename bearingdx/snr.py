@@ -44,9 +44,9 @@ def matched_snr_db(x: np.ndarray, fs: float, band: tuple[float, float],
     the measured conditions, at ``fs``) plus white noise has the :func:`band_excess_db` of
     ``x`` in ``band`` (Hz); the bound of :data:`SNR_SEARCH_DB` when no level in it does.
 
-    Checked against the model's own records (known ``snr_db``): within ~1.5 dB at 0-19 dB
-    (docs/diagnosis.md, "Twelfth round"). The in-band ratio the function used before (the
-    full-band power over the in-band floor) was 2-15 dB off the model's definition.
+    Checked against the model's own records of known ``snr_db`` (tests/test_snr.py;
+    docs/diagnosis.md, "Twelfth round"). The estimate used before (the full-band power over
+    the in-band floor) was 2-15 dB off the model's definition.
     """
     target = band_excess_db(x, fs, band)
     w = np.random.default_rng([int(seed), 3]).normal(size=model_record.size)
