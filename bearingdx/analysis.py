@@ -351,6 +351,9 @@ def analyze(
             if calibrate and size.resolvable:
                 check_cancel(cancel)
                 report(progress, 0.3, "model calibration")
+                # what the calibration starts from, next to what it gives
+                options["geometric_size"] = {k: v for k, v in size.to_dict().items()
+                                             if k in ("length_mm", "uncertainty_mm", "regime")}
                 size = _calibrate(size, x, fs_used, brg, rpm_used, load_n, depth, model,
                                   det, detector, dparams, detections, reg, ctx,
                                   cal_settings, diag, options, warnings, progress, cancel)

@@ -1,14 +1,17 @@
 """Validation campaign: spall sizing on signals from our own dynamic model.
 
 For each case (spall length, rpm, fs, SNR, slip, depth, perturbation) a record is simulated
-with :func:`bearingdx.simulate.simulate` (kinematic ground truth), the robust detector runs
-on it, and the spall is sized geometrically (the regime the physics implies for the depth) and
-model-calibrated (simulations of the *nominal* model at the measured conditions - the noise
-matched to the record as ``analyze`` does, :func:`bearingdx.snr.matched_snr_db` - same
-detector, through :func:`bearingdx.sizing.robust_calibration_curve` as ``analyze`` does:
-5 runs per candidate, points breaking the rise of dt with L rejected, 3 refined candidates
-next to the solution). Reports the relative errors (median, max) of both; a case whose
-double impact the detector does not resolve counts as ``failed`` (no size is invented).
+with :func:`bearingdx.simulate.simulate` (kinematic ground truth) and the product itself,
+:func:`bearingdx.analysis.analyze`, runs on it as a user would run ``bearingdx analyze
+--calibrate``: the bearing, rpm and load given, the depth not (``--known-depth`` gives it).
+The row holds the geometric size (``options["geometric_size"]``) and the model-calibrated
+one (simulations of the *nominal* model at the measured conditions, the noise matched to the
+record, :func:`bearingdx.snr.matched_snr_db`; same detector, 5 runs per candidate, failed and
+non-monotone points rejected, refinement next to the solution), their relative errors, and
+the detector's per-pass timing errors against the truth. A case the product does not size
+counts as ``failed``, with its reason (no size is invented). Before session 13 the campaign
+ran the detector and the calibration itself, with the true SNR and depth and without the
+diagnosis's measured BPFO - not quite the product (docs/diagnosis.md, "Twelfth round").
 With ``--calibration-seeds K`` each case is also calibrated with K - 1 other simulation
 seeds (the record unchanged): the calibration's own scatter (docs/diagnosis.md, "Fifth
 round").
@@ -36,50 +39,53 @@ import numpy as np
 
 
 def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offset: int = 0,
-             calibration_snr: str = "matched") -> dict:
+             known_depth: bool = False) -> dict:
+    """Simulate the case's record and run :func:`bearingdx.analysis.analyze` on it, as a user
+    would (bearing, rpm, load; the depth only with ``known_depth``): the row holds the
+    product's geometric and calibrated sizes, the detector's per-pass errors against the
+    kinematic truth and what the calibration did."""
+    from bearingdx.analysis import analyze
     from bearingdx.bearings import get_bearing
     from bearingdx.defects import OuterRaceSpall
-    from bearingdx.detectors import DetectionContext, get_detector
     from bearingdx.detectors.synthetic import perturb
     from bearingdx.simulate import OperatingPoint, simulate
-    from bearingdx.sizing import (
-        default_candidates,
-        robust_calibration_curve,
-        size_calibrated,
-        size_detections,
-    )
 
     b = get_bearing(case.get("bearing", "paper-6205"))
     L, rpm, fs, snr = case["length_mm"] * 1e-3, case["rpm"], case["fs"], case["snr_db"]
-    depth = case["depth_mm"] * 1e-3
+    load = case.get("load_n", 500.0)
     kind = case.get("perturbation", "none")
     prof = None
     if kind in ("drift+", "drift-"):
         sgn = 1 if kind == "drift+" else -1
         prof = ((0.0, duration), (rpm, rpm * (1 + sgn * 0.005)))
-    op = OperatingPoint(rpm, case.get("load_n", 500.0), slip=case["slip"], rpm_profile=prof)
+    op = OperatingPoint(rpm, load, slip=case["slip"], rpm_profile=prof)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        sim = simulate(b, op, OuterRaceSpall(L, depth), fs=fs, duration=duration,
-                       seed=case["seed"], snr_db=snr)
+        sim = simulate(b, op, OuterRaceSpall(L, case["depth_mm"] * 1e-3), fs=fs,
+                       duration=duration, seed=case["seed"], snr_db=snr)
     x = sim.signal.channel(0)
     if kind in ("resonance", "shaft", "impulsive"):
         x = perturb(x, fs, kind, shaft_hz=rpm / 60, seed=case["seed"])
-    ctx = DetectionContext.create(b, rpm, spall_depth=depth)
-    det = get_detector("robust")
     ev = sim.events
     # kinematic ground truth of the interval the detector should read
     out = dict(case, true_regime=ev.regime, true_dt_s=ev.impulse_interval)
     t0 = time.perf_counter()
     try:
-        hits = det.detect(x, fs, ctx)
+        res = analyze(x, fs=fs, bearing=b, rpm=rpm, load_n=load, calibrate=calibrate,
+                      compare=False, calibration_seed=1000 + case["seed"] + cal_seed_offset,
+                      spall_depth_mm=case["depth_mm"] if known_depth else None)
     except Exception as exc:  # noqa: BLE001
         out.update(error=str(exc))
         return out
-    period = hits.extra.get("period_s")
-    bpfo = 1 / period if period and math.isfinite(period) else None
-    geo = size_detections(hits, bearing=b, fs=fs, rpm=rpm, measured_bpfo_hz=bpfo, depth=depth,
-                          radial_load=case.get("load_n", 500.0))
+    hits, size, opts = res.detections, res.spall, res.options
+    out.update(fault=res.diagnosis.fault)
+    if hits is None:
+        out.update(not_sized_reason=f"diagnosis: {res.diagnosis.fault}" if size is None else
+                   next((n for n in size.notes if n.startswith("not sized")),
+                        "detector: " + next((w for w in res.warnings
+                                             if w.startswith("detector")), "?")),
+                   wall_s=time.perf_counter() - t0)
+        return out
     reason = (hits.extra.get("entry_rejected_reason")
               or hits.extra.get("exit_rejected_reason") or None)
     out.update(dt_std_s=hits.dt_std, dt_stderr_s=hits.dt_standard_error,
@@ -90,56 +96,25 @@ def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offse
                exit_timing_band=list(hits.parameters["exit_timing_band"]),
                impulse_ratio=hits.extra.get("impulse_ratio"))
     out.update(per_pass_truth(hits, ev))
-    out.update(dt_s=hits.dt_best, geo_mm=geo.length and geo.length * 1e3,
-               geo_unc_mm=geo.uncertainty and geo.uncertainty * 1e3, regime=geo.regime,
-               resolvable=geo.resolvable,
-               geo_err_pct=(geo.length / L - 1) * 100 if geo.length else None)
-    if calibrate and geo.resolvable:
-        fixed = det.__class__(exit_band=hits.parameters["exit_band"],
-                              entry_band=hits.parameters["entry_band"],
-                              smooth=hits.parameters["smooth"])
-        slip = max(0.0, 1 - bpfo / ctx.fault_frequencies.bpfo) if bpfo else 0.0
-        op_c = OperatingPoint(rpm, case.get("load_n", 500.0), slip=slip)
-        cal_seed = 1000 + case["seed"] + cal_seed_offset
-
-        def simulator(length, d, seed, snr_db):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                s = simulate(b, op_c, OuterRaceSpall(length, d), fs=fs,
-                             duration=min(duration, 1.0), seed=seed, snr_db=snr_db)
-            return s.signal.channel(0), fs, s.events.impulse_interval
-
-        cal_snr = snr
-        if calibration_snr == "matched":  # as analyze() does: the record's noise unknown
-            from bearingdx.snr import matched_snr_db
-
-            cal_snr = matched_snr_db(x, fs, tuple(hits.parameters["exit_band"]),
-                                     simulator(geo.length, depth, cal_seed, None)[0],
-                                     seed=cal_seed)
-
-        # the calibration analyze() uses: failed simulated detections rejected, replicated
-        # refinement next to the solution
-        curve, info = robust_calibration_curve(
-            lambda sx, sfs: fixed.detect(sx, sfs, ctx).dt_best,
-            lambda length, d, seed: simulator(length, d, seed, cal_snr),
-            default_candidates(geo.length, bearing=b), depth, geo.dt, seed=cal_seed,
-            n_refine=3)
-        scatter = info["replicate_dt_std_s"]
-        cal = size_calibrated(geo, curve, fs, depth=depth, ball_radius=b.ball_diameter / 2,
-                              bearing=b,
-                              dt_scatter=scatter if math.isfinite(scatter) else None,
-                              n_replicates=info["replicates"])
-        out.update(cal_snr_db=cal_snr, cal_rejected_mm=info["rejected_mm"],
-                   cal_refined_mm=info["refined_mm"],
-                   cal_off_kinematics_mm=info["off_kinematics_mm"],
-                   cal_censored_mm=info["censored_mm"],
-                   cal_points=list(zip(info["points_mm"], info["points_dt_s"], strict=True)),
-                   cal_curve=curve.to_dict())
-        out.update(cal_mm=cal.length * 1e3 if cal.length else None, cal_method=cal.method,
-                   cal_regime=cal.regime,
-                   cal_unc_mm=cal.uncertainty * 1e3 if cal.uncertainty else None,
-                   cal_err_pct=(cal.length / L - 1) * 100 if cal.length else None,
-                   cal_notes=[n for n in cal.notes if "calibrat" in n or "not sized" in n])
+    geo = opts.get("geometric_size") or size.to_dict()
+    out.update(dt_s=hits.dt_best, geo_mm=geo["length_mm"], geo_unc_mm=geo["uncertainty_mm"],
+               regime=geo["regime"], resolvable=geo["length_mm"] is not None,
+               geo_err_pct=(geo["length_mm"] / case["length_mm"] - 1) * 100
+               if geo["length_mm"] else None)
+    if "geometric_size" in opts:  # the calibration ran
+        pts = opts.get("calibration_points") or []
+        out.update(cal_snr_db=opts.get("calibration_snr_db"),
+                   cal_rejected_mm=opts.get("calibration_rejected_mm"),
+                   cal_refined_mm=opts.get("calibration_refined_mm"),
+                   cal_off_kinematics_mm=opts.get("calibration_off_kinematics_mm"),
+                   cal_censored_mm=opts.get("calibration_censored_mm"),
+                   cal_points=[(a, math.nan if v is None else v) for a, v in pts],
+                   cal_curve=size.calibration)
+        out.update(cal_mm=size.length * 1e3 if size.length else None, cal_method=size.method,
+                   cal_regime=size.regime,
+                   cal_unc_mm=size.uncertainty * 1e3 if size.uncertainty else None,
+                   cal_err_pct=(size.length / L - 1) * 100 if size.length else None,
+                   cal_notes=[n for n in size.notes if "calibrat" in n or "not sized" in n])
     out["wall_s"] = time.perf_counter() - t0
     return out
 
@@ -265,9 +240,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-calibrate", action="store_true")
     ap.add_argument("--calibration-seeds", type=int, default=1, metavar="K",
                     help="calibrate each case with K simulation seeds (its scatter)")
-    ap.add_argument("--calibration-snr", choices=("matched", "true"), default="matched",
-                    help="noise of the calibration's simulated records: matched to the record "
-                         "as analyze() does (default), or the case's true SNR")
+    ap.add_argument("--known-depth", action="store_true",
+                    help="give analyze() the spall's true depth (a user rarely knows it)")
     ap.add_argument("--json", help="write all rows and the summary here")
     ap.add_argument("--smoke", action="store_true",
                     help="CI: one short case without calibration, to check the script runs")
@@ -281,12 +255,11 @@ def main(argv=None) -> int:
         a.n, a.duration, a.no_calibrate = 1, 0.3, True
     rows = []
     for c in cases(a.n, a.seed, not a.no_perturbations):
-        r = run_case(c, a.duration, calibrate=not a.no_calibrate,
-                     calibration_snr=a.calibration_snr)
+        r = run_case(c, a.duration, calibrate=not a.no_calibrate, known_depth=a.known_depth)
         if not a.no_calibrate and a.calibration_seeds > 1:
             r["cal_err_pct_by_seed"] = [r.get("cal_err_pct")] + [
                 run_case(c, a.duration, cal_seed_offset=10000 * k,
-                         calibration_snr=a.calibration_snr).get("cal_err_pct")
+                         known_depth=a.known_depth).get("cal_err_pct")
                 for k in range(1, a.calibration_seeds)]
         rows.append(r)
         print(f"L={c['length_mm']:.2f} rpm={c['rpm']:.0f} fs={c['fs']:.0f} snr={c['snr_db']:.0f} "
