@@ -83,6 +83,12 @@ def test_model_calibrated_size(sim_file):
     assert sp["length_mm"] - 3 * sp["uncertainty_mm"] < L * 1e3 < (
         sp["length_mm"] + 3 * sp["uncertainty_mm"] + 0.05 * L * 1e3)
     assert len(sp["calibration"]["lengths_mm"]) >= 6
+    # what it started from is in the output: the geometric size of the same detections
+    opts = r.to_dict()["options"]
+    geo = opts["geometric_size"]
+    assert geo["length_mm"] == pytest.approx(L * 1e3, rel=0.1) and geo["uncertainty_mm"] > 0
+    # the simulated records' noise is matched to this record's 10 dB (the model's definition)
+    assert opts["calibration_snr_db"] == pytest.approx(10.0, abs=2.0)
 
 
 def test_rpm_is_required_without_metadata():
