@@ -61,7 +61,8 @@ def matched_snr_db(x: np.ndarray, fs: float, band: tuple[float, float],
     record's excess reaches the model's noise-free one (at high SNR the excess varies more
     between realisations of the model than with the noise). Checked against the model's own
     records of known ``snr_db`` (tests/test_snr.py); the estimate used before (the
-    full-band power over the in-band floor) was 2-15 dB off the model's definition.
+    full-band power over the in-band floor) was off the model's definition by 6 dB (median;
+    up to 13 dB) on 23 records of the model campaign.
     """
     target = band_excess_db(x, fs, band)
     rng = np.random.default_rng([int(seed), 3])
