@@ -428,6 +428,7 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
         slip = max(0.0, min(0.2, 1 - options["measured_bpfo_hz"] / ctx.fault_frequencies.bpfo))
     # the simulated records get the noise at which the model's records of sizes about the
     # geometric one show the measured record's in-band impulse-to-floor ratio
+    report(progress, 0.3, "model calibration: matching the record's noise")
     clean_run = _simulator(brg, rpm, load_n, fs, duration, model, None, slip)
     with _warnings.catch_warnings(), ThreadPoolExecutor(max_workers=_workers()) as pool:
         _warnings.simplefilter("ignore")
