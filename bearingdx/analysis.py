@@ -16,7 +16,6 @@ import math
 import os
 import threading
 import warnings as _warnings
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -43,7 +42,7 @@ from .sizing import (
     size_detections,
     size_from_interval,
 )
-from .snr import MATCH_SIZE_FACTORS, matched_snr_db
+from .snr import matched_snr_db
 
 DEFAULT_BEARING = "cwru-de-6205"
 DEFAULT_LOAD_N = 500.0
@@ -426,15 +425,13 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
     slip = 0.0
     if options.get("measured_bpfo_hz"):
         slip = max(0.0, min(0.2, 1 - options["measured_bpfo_hz"] / ctx.fault_frequencies.bpfo))
-    # the simulated records get the noise at which the model's records of sizes about the
-    # geometric one show the measured record's in-band impulse-to-floor ratio
+    # the simulated records get the noise at which the model's record of the geometric size
+    # shows the measured record's in-band impulse-to-floor ratio
     report(progress, 0.3, "model calibration: matching the record's noise")
-    clean_run = _simulator(brg, rpm, load_n, fs, duration, model, None, slip)
-    with _warnings.catch_warnings(), ThreadPoolExecutor(max_workers=_workers()) as pool:
+    with _warnings.catch_warnings():
         _warnings.simplefilter("ignore")
-        clean = [r[0] for r in pool.map(lambda f: clean_run(f * size.length, depth,
-                                                            settings.seed),
-                                        MATCH_SIZE_FACTORS)]
+        clean, _, _ = _simulator(brg, rpm, load_n, fs, duration, model, None, slip)(
+            size.length, depth, settings.seed)
     snr = matched_snr_db(x, fs, tuple(exit_band), clean, seed=settings.seed)
     sim = _simulator(brg, rpm, load_n, fs, duration, model, snr, slip)
     lengths = (np.asarray(sizes_mm, dtype=float) * 1e-3 if sizes_mm else

@@ -6,14 +6,12 @@ record's noise cannot be read that way: its broadband power holds the structure'
 responses, and the fault's share of it depends on the transfer path. What the detectors see
 is the band they demodulate, so the model calibration's simulated records are given the
 noise at which the model's record shows, in that band, the same excess of impulsive power
-over the Gaussian floor as the measured one, on average over the model's records of a few
-sizes about the geometric one (:func:`matched_snr_db`).
+over the Gaussian floor as the measured one (:func:`matched_snr_db`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 from scipy.optimize import brentq
@@ -26,8 +24,6 @@ SNR_SEARCH_DB = (-20.0, 60.0)
 #: the model's excess is this much (dB) below its noise-free value: white noise then adds
 #: ~6 % to the model's own in-band floor.
 SATURATION_DB = 0.25
-#: Sizes, relative to the geometric one, of the model records the match averages over.
-MATCH_SIZE_FACTORS = (0.85, 1.0, 1.15)
 
 
 def band_excess_db(x: np.ndarray, fs: float, band: tuple[float, float]) -> float:
@@ -47,35 +43,34 @@ def band_excess_db(x: np.ndarray, fs: float, band: tuple[float, float]) -> float
 
 
 def matched_snr_db(x: np.ndarray, fs: float, band: tuple[float, float],
-                   model_records: Sequence[np.ndarray], seed: int = 0) -> float:
-    """The simulator ``snr_db`` at which the ``model_records`` (the model's noise-free records
-    of the measured conditions at ``fs``, e.g. at sizes about the geometric one) plus white
-    noise have, on average, the :func:`band_excess_db` of ``x`` in ``band`` (Hz).
+                   model_record: np.ndarray, seed: int = 0) -> float:
+    """The simulator ``snr_db`` at which ``model_record`` (the model's noise-free record of
+    the measured conditions at ``fs``, at the geometric size) plus white noise has the
+    :func:`band_excess_db` of ``x`` in ``band`` (Hz).
 
-    The model's excess changes with the spall size by as much as +-2 dB at 10 dB SNR (the
-    impacts' strength is not a smooth function of the size: 1.6-2.4 mm at 1000 rpm, 48 kHz),
-    so one record at the geometric size can put the match 5-50 dB off; the mean over sizes
-    0.85-1.15 x the geometric one kept it within 1.7 dB there (docs/diagnosis.md, "Twelfth
-    round"). Returns the lower bound of :data:`SNR_SEARCH_DB` when no level in it is noisy
-    enough, and the level :data:`SATURATION_DB` below the noise-free excess when the
-    record's excess reaches the model's noise-free one (at high SNR the excess varies more
-    between realisations of the model than with the noise). Checked against the model's own
-    records of known ``snr_db`` (tests/test_snr.py); the estimate used before (the
-    full-band power over the in-band floor) was off the model's definition by 6 dB (median;
-    up to 13 dB) on 23 records of the model campaign.
+    Returns the lower bound of :data:`SNR_SEARCH_DB` when no level in it is noisy enough,
+    and the level :data:`SATURATION_DB` below the noise-free excess when the record's
+    excess reaches the model's noise-free one: at high SNR the excess varies more between
+    realisations of the model than with the noise - with the size above all, by +-2 dB at
+    10 dB SNR over 1.6-2.4 mm at 1000 rpm and 48 kHz (the entry's and the exit's ringing
+    interfere), so a geometric size on a steep flank of that oscillation puts the match
+    several dB off. On 82 records of the model campaign (seeds 244-255) the match was within
+    2 dB of the true SNR for 66 (80 %), and the estimate used before (the full-band power over the
+    in-band floor) was off by 6 dB (median; up to 13 dB) on 23 records (docs/diagnosis.md,
+    "Twelfth round").
     """
     target = band_excess_db(x, fs, band)
-    rng = np.random.default_rng([int(seed), 3])
-    parts = [(m, float(np.var(m)), rng.normal(size=m.size)) for m in model_records]
+    w = np.random.default_rng([int(seed), 3]).normal(size=model_record.size)
+    var = float(np.var(model_record))
 
     def excess(snr: float) -> float:
-        return float(np.mean([band_excess_db(m + math.sqrt(v / 10.0 ** (snr / 10.0)) * w,
-                                             fs, band) for m, v, w in parts]))
+        return band_excess_db(model_record + math.sqrt(var / 10.0 ** (snr / 10.0)) * w, fs,
+                              band)
 
     lo, hi = SNR_SEARCH_DB
     top = excess(hi)
     if top <= target:
-        # the record is as clean as the model's own records by this measure: the level at
+        # the record is as clean as the model's own record by this measure: the level at
         # which noise starts to show, not the search bound
         target = top - SATURATION_DB
     if excess(lo) >= target:
