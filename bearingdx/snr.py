@@ -55,9 +55,9 @@ def matched_snr_db(x: np.ndarray, fs: float, band: tuple[float, float],
     10 dB SNR over 1.6-2.4 mm at 1000 rpm and 48 kHz (the entry's and the exit's ringing
     interfere), so a geometric size on a steep flank of that oscillation puts the match
     several dB off. On 82 records of the model campaign (seeds 244-255) the match was within
-    2 dB of the true SNR for 66 (80 %), and the estimate used before (the full-band power over the
-    in-band floor) was off by 6 dB (median; up to 13 dB) on 23 records (docs/diagnosis.md,
-    "Twelfth round").
+    2 dB of the true SNR for 66 (80 %); the estimate used before (the full-band power over
+    the in-band floor) was off by 6 dB (median; up to 13 dB) on 23 records
+    (docs/diagnosis.md, "Twelfth round").
     """
     target = band_excess_db(x, fs, band)
     w = np.random.default_rng([int(seed), 3]).normal(size=model_record.size)
