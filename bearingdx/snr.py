@@ -16,7 +16,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from .detectors._dsp import envelope
+from .detectors._dsp import analytic_band
 
 #: Range of simulator SNR (dB) the match searches; a record noisier than it gets the bound.
 SNR_SEARCH_DB = (-20.0, 60.0)
@@ -35,7 +35,11 @@ def band_excess_db(x: np.ndarray, fs: float, band: tuple[float, float]) -> float
     median, so the ratio is their in-band power over the noise's. Scale-free: the same for
     ``x`` in g or in m/s^2.
     """
-    e2 = envelope(x - x.mean(), fs, band) ** 2
+    return _excess_db(np.abs(analytic_band(x - x.mean(), fs, *band)) ** 2)
+
+
+def _excess_db(e2: np.ndarray) -> float:
+    """:func:`band_excess_db` of a squared envelope."""
     floor = float(np.median(e2)) / math.log(2)
     if floor <= 0:
         return math.inf
@@ -62,10 +66,13 @@ def matched_snr_db(x: np.ndarray, fs: float, band: tuple[float, float],
     target = band_excess_db(x, fs, band)
     w = np.random.default_rng([int(seed), 3]).normal(size=model_record.size)
     var = float(np.var(model_record))
+    # the band's analytic signal is linear in the record: transform the model record and
+    # the noise once, not at every step of the search
+    a_m = analytic_band(model_record - model_record.mean(), fs, *band)
+    a_w = analytic_band(w - w.mean(), fs, *band)
 
     def excess(snr: float) -> float:
-        return band_excess_db(model_record + math.sqrt(var / 10.0 ** (snr / 10.0)) * w, fs,
-                              band)
+        return _excess_db(np.abs(a_m + math.sqrt(var / 10.0 ** (snr / 10.0)) * a_w) ** 2)
 
     lo, hi = SNR_SEARCH_DB
     top = excess(hi)
