@@ -32,7 +32,6 @@ harmonics unless they stand above that comb's teeth by the detection margin.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import itertools
 import math
 import statistics
@@ -43,6 +42,7 @@ from typing import Any, Literal
 
 import numpy as np
 import scipy.fft as sfft
+from numba import njit
 
 from .bearings import Bearing, get_bearing
 from .envelope import (
@@ -171,25 +171,40 @@ def _teeth(
     is dropped; a hit exceeds the ``hit_pfa`` threshold of the maximum over its window."""
     nR = R.size
     tol = 1.0 + orders / (2.0 * n)
-    lo = np.ceil(pos / df - tol).astype(int)
-    hi = np.floor(pos / df + tol).astype(int)
-    keep = (lo >= 1) & (hi <= nR - 2)
+    lo = np.ceil(pos / df - tol).astype(np.int64)
+    hi = np.floor(pos / df + tol).astype(np.int64)
     # running count of excluded bins (callers may pass it precomputed, length nR + 1)
     cum = excluded if excluded.size == nR + 1 else _excluded_cum(excluded)
-    a, b = _clip_index(lo - 1, nR), _clip_index(hi + 2, nR)
-    keep &= cum[b] - cum[a] == 0
-    kept = np.flatnonzero(keep)
-    if kept.size == 0:
-        e = np.zeros(0)
-        return e.astype(bool), e, e, e, kept
-    i0, i1, orders = lo[kept], hi[kept], orders[kept]
-    w = np.maximum(i1 - i0 + 1, 1)
-    idx = i0[:, None] + np.arange(int(w.max()))[None, :]
-    vals = np.where(idx <= i1[:, None], R[np.minimum(idx, nR - 1)], -np.inf)
-    jj = np.argmax(vals, axis=1)
-    rpk = vals[np.arange(kept.size), jj]
+    kept, jpk, rpk = _window_peaks(np.asarray(R, dtype=np.float64), lo, hi, cum)
+    w = np.maximum(hi[kept] - lo[kept] + 1, 1)
     thr_w = -np.log2(-np.expm1(np.log1p(-hit_pfa) / w))  # _window_threshold, vectorised
-    return rpk > thr_w, (i0 + jj) * df, orders, rpk, kept
+    return rpk > thr_w, jpk * df, orders[kept], rpk, kept
+
+
+@njit(cache=True, nogil=True)
+def _window_peaks(
+    R: np.ndarray, lo: np.ndarray, hi: np.ndarray, cum: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_teeth`'s windows ``[lo, hi]`` compiled (a comb test has thousands): the
+    indices of the windows kept (inside ``[1, nR - 2]``, no excluded bin within one bin of
+    the window, by the running count ``cum``), and each kept window's first peak bin and
+    its value."""
+    nR = R.size
+    kept = np.empty(lo.size, np.int64)
+    jpk = np.empty(lo.size, np.int64)
+    rpk = np.empty(lo.size)
+    n = 0
+    for i in range(lo.size):
+        a, b = lo[i], hi[i]
+        if a < 1 or b > nR - 2 or cum[min(b + 2, nR)] - cum[max(a - 1, 0)] != 0:
+            continue
+        best, j = -np.inf, a
+        for k in range(a, b + 1):
+            if R[k] > best:
+                best, j = R[k], k
+        kept[n], jpk[n], rpk[n] = i, j, best
+        n += 1
+    return kept[:n], jpk[:n], rpk[:n]
 
 
 def _tooth_level(on: np.ndarray, orders: np.ndarray, ratios: np.ndarray) -> dict[str, Any]:
@@ -238,27 +253,51 @@ def known_comb_level(
             "significant": True, "explains": bool(k1 > 0)}
 
 
-@functools.lru_cache(maxsize=4096)
 def fisher_greater(k1: int, n1: int, k2: int, n2: int) -> float:
     """One-sided Fisher exact p-value that ``k1 / n1`` exceeds ``k2 / n2``: the hypergeometric
-    tail ``Pr(K >= k1)`` for ``k1 + k2`` successes drawn into groups of ``n1`` and ``n2``.
+    tail ``Pr(K >= k1)`` for ``k1 + k2`` successes drawn into groups of ``n1`` and ``n2``."""
+    return float(_fisher_greater(int(k1), int(n1), int(k2), int(n2)))
 
-    Cached: a band search asks for the same few small tables thousands of times."""
+
+@njit(cache=True, nogil=True)
+def _fisher_greater(k1: int, n1: int, k2: int, n2: int) -> float:
+    """:func:`fisher_greater` compiled: a band search asks for thousands of tables."""
     if k1 == 0:
         return 1.0
     kt, nt = k1 + k2, n1 + n2
-    lg = math.lgamma
-
-    def lc(a: int, b: int) -> float:
-        return lg(a + 1) - lg(b + 1) - lg(a - b + 1)
-
-    den = lc(nt, n1)
-    terms = [lc(kt, k) + lc(nt - kt, n1 - k) - den for k in range(k1, min(kt, n1) + 1)
-             if n1 - k <= nt - kt]
-    if not terms:
+    den = _log_choose(nt, n1)
+    k_hi = min(kt, n1)
+    terms = np.empty(max(k_hi - k1 + 1, 0))
+    m = 0
+    for k in range(k1, k_hi + 1):
+        if n1 - k <= nt - kt:
+            terms[m] = _log_choose(kt, k) + _log_choose(nt - kt, n1 - k) - den
+            m += 1
+    if m == 0:
         return 0.0
-    mx = max(terms)
-    return float(min(1.0, math.exp(mx) * sum(math.exp(t - mx) for t in terms)))
+    mx = terms[:m].max()
+    acc = 0.0
+    for i in range(m):
+        acc += math.exp(terms[i] - mx)
+    return min(1.0, math.exp(mx) * acc)
+
+
+@njit(cache=True, nogil=True)
+def _log_choose(a: int, b: int) -> float:
+    """ln C(a, b)."""
+    return math.lgamma(a + 1) - math.lgamma(b + 1) - math.lgamma(a - b + 1)
+
+
+@njit(cache=True, nogil=True)
+def _fisher_greater_many(
+    k1: np.ndarray, n1: np.ndarray, k2: np.ndarray, n2: np.ndarray,
+) -> np.ndarray:
+    """:func:`fisher_greater` elementwise (1 where a group has fewer than 3 positions)."""
+    out = np.ones(k1.size)
+    for i in range(k1.size):
+        if n1[i] >= 3 and n2[i] >= 3:
+            out[i] = _fisher_greater(k1[i], n1[i], k2[i], n2[i])
+    return out
 
 
 def comb_explanation(
@@ -320,19 +359,18 @@ def comb_explanation(
     n_tested_off = np.bincount(g_off, minlength=nmax + 1)
     n_hits_on = np.bincount(g_on, weights=on, minlength=nmax + 1).astype(int)
     n_hits_off = np.bincount(g_off, weights=off, minlength=nmax + 1).astype(int)
-    best: dict[str, Any] | None = None
-    for n in np.unique(n_all):
-        n1, n2 = int(n_tested_on[n]), int(n_tested_off[n])
-        if n1 < 3 or n2 < 3:
-            continue
-        k1, k2 = int(n_hits_on[n]), int(n_hits_off[n])
-        p = fisher_greater(k1, n1, k2, n2)
-        if best is None or p < best["p_value"]:
-            best = {"order": int(n), "fundamental_hz": f_line / n, "hits_on_comb": k1,
-                    "tested_on_comb": n1, "hits_between": k2,
-                    "tested_between": n2, "p_value": p}
-    if best is None:
+    ns = np.unique(n_all)
+    n1s, n2s = n_tested_on[ns], n_tested_off[ns]
+    testable = (n1s >= 3) & (n2s >= 3)
+    if not testable.any():
         return None
+    ps = _fisher_greater_many(n_hits_on[ns], n1s, n_hits_off[ns], n2s)
+    i = int(np.argmin(np.where(testable, ps, np.inf)))  # the lowest order of the smallest p
+    n = int(ns[i])
+    best: dict[str, Any] = {
+        "order": n, "fundamental_hz": f_line / n, "hits_on_comb": int(n_hits_on[n]),
+        "tested_on_comb": int(n1s[i]), "hits_between": int(n_hits_off[n]),
+        "tested_between": int(n2s[i]), "p_value": float(ps[i])}
     sel = g_on == best["order"]
     on_n, m_n = on[sel], m_on[sel]
     best.update(_f=f_on[sel][on_n], _m=m_n[on_n], **_tooth_level(on_n, m_n, r_on[sel]))
@@ -583,6 +621,7 @@ def identify_fault(
     comb_min_fundamental: float | None = None,
     known_combs: Sequence[tuple[float, float]] = (),
     known_subharmonics: Mapping[int, str] | None = None,
+    explain_away: bool = True,
 ) -> FaultIdentification:
     """Identify outer / inner / ball / none from an (squared) envelope spectrum.
 
@@ -657,6 +696,11 @@ def identify_fault(
         Shaft sub-harmonics established elsewhere (another band of the same record, see
         :func:`diagnose`), with the reason shown in the evidence; their fractional orders
         are judged against the comb's teeth in this spectrum.
+    explain_away : bool
+        Step 5 (default). Without it the winner's confidence carries no ambiguity factor,
+        no combined-fault warning is given and the lines have no ``explained_by_*`` flags;
+        the fault, the scores and every line's detection are the same. :func:`diagnose`'s
+        band search screens its bands so and identifies the band it keeps in full.
     """
     if not 0 <= slip < 0.2:
         raise ParameterError(f"slip must be a fraction in [0, 0.2), got {slip}")
@@ -1018,8 +1062,8 @@ def identify_fault(
     wres = results[win]
     conf = wres["conf"]
     # explaining away: do the other faults still stand once the winner's family is removed?
-    Q = mask_family(P, wres)
-    for other in (n for n in active if n != win):
+    Q = mask_family(P, wres) if explain_away else P
+    for other in (n for n in active if n != win and explain_away):
         ores = analyse(other, Q)
         for e in evidence:
             if e["fault"] == FAULT_NAMES[other]:
@@ -1359,7 +1403,7 @@ def diagnose(
                     report(progress, 0.45 + 0.4 * len(first) / len(cands),
                            f"band {b[0]:.0f}-{b[1]:.0f} Hz")
                     id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics,
-                                          pfa=pfa_band, **comb_opts)
+                                          pfa=pfa_band, explain_away=False, **comb_opts)
                     first.append((b, es_b, id_b))
             kg = kg_job.result()
         finally:
@@ -1398,23 +1442,28 @@ def diagnose(
         # stops at the first band that can no longer reach the best (the earliest band wins
         # ties, as in band order).
         recheck = bool(known_list or known_sub) and comb_test
+        full_opts: dict[str, Any] = {
+            "slip": slip, "n_harmonics": n_harmonics, "pfa": pfa_band, **comb_opts,
+            **({"known_combs": known_list, "known_subharmonics": known_sub} if recheck
+               else {})}
         best = None
         for n_done, k in enumerate(sorted(range(len(first)), key=lambda i: key_of(first[i][2]),
                                           reverse=True)):
             b, es_b, id_b = first[k]
             if best is not None and key_of(id_b) < best[0]:
                 break
+            full = False
             if recheck and id_b.fault != "none":
                 check_cancel(cancel)
                 report(progress, 0.85 + 0.05 * n_done / len(first), "combs")
-                id_b = identify_fault(es_b, ff, slip=slip, n_harmonics=n_harmonics,
-                                      pfa=pfa_band, known_combs=known_list,
-                                      known_subharmonics=known_sub, **comb_opts)
+                id_b, full = identify_fault(es_b, ff, **full_opts), True
             key = key_of(id_b)
             if best is None or key > best[0] or (key == best[0] and k < best[1]):
-                best = (key, k, b, es_b, id_b)
+                best = (key, k, b, es_b, id_b, full)
         assert best is not None
-        _, _, band_hz, es, ident = best
+        _, _, band_hz, es, ident, full = best
+        if not full and ident.fault != "none":  # the screening skipped the explaining away
+            ident = identify_fault(es, ff, **full_opts)
         if ident.fault == "none":  # the smallest p-value of n_bands tests, Bonferroni-corrected
             ident = dataclasses.replace(
                 ident, confidence=min(1.0, ident.confidence * len(cands)))

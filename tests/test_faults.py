@@ -130,6 +130,27 @@ def test_identify_fault_on_direct_ses():
     assert ident.slip_estimate == pytest.approx(0.0, abs=0.005)
 
 
+def test_screening_without_explaining_away_keeps_fault_scores_and_detections():
+    # outer and inner faults together: only the explaining away (step 5) sees the second
+    # family; the band search's screening skips it, so it must change nothing else
+    x = (bearing_signal(FF.bpfo, snr_db=0.0, seed=4, shaft_amp=0.0)
+         + bearing_signal(FF.bpfi, mod_freq=FF.fr, mod_depth=0.5, snr_db=0.0, seed=8,
+                          f_res=3500.0, shaft_amp=0.0))
+    es = squared_envelope_spectrum(x, FS, (2000, 4000), max_freq=700)
+    full = identify_fault(es, FF, slip=0.02)
+    quick = identify_fault(es, FF, slip=0.02, explain_away=False)
+    assert any("combined fault" in w for w in full.warnings)
+    assert not any("combined fault" in w for w in quick.warnings)
+    assert quick.confidence > full.confidence
+    assert (quick.fault, quick.scores, quick.detected_frequency_hz) == (
+        full.fault, full.scores, full.detected_frequency_hz)
+    assert [e["detected"] for e in quick.evidence] == [e["detected"] for e in full.evidence]
+    assert not any(k.startswith("explained_by") for e in quick.evidence for k in e)
+    # diagnose screens its bands so, and identifies the band it keeps in full
+    d = diagnose(x, FS, BRG, RPM)
+    assert any("combined fault" in w for w in d.warnings)
+
+
 def test_weak_fault_below_threshold_is_none():
     # impulses 25 dB below the noise: no line can be distinguished -> none
     x = bearing_signal(FF.bpfo, snr_db=-25.0, shaft_amp=0.0, seed=5)
