@@ -1452,17 +1452,16 @@ def diagnose(
             b, es_b, id_b = first[k]
             if best is not None and key_of(id_b) < best[0]:
                 break
-            full = False
             if recheck and id_b.fault != "none":
                 check_cancel(cancel)
                 report(progress, 0.85 + 0.05 * n_done / len(first), "combs")
-                id_b, full = identify_fault(es_b, ff, **full_opts), True
+                id_b = identify_fault(es_b, ff, **full_opts)
             key = key_of(id_b)
             if best is None or key > best[0] or (key == best[0] and k < best[1]):
-                best = (key, k, b, es_b, id_b, full)
+                best = (key, k, b, es_b, id_b)
         assert best is not None
-        _, _, band_hz, es, ident, full = best
-        if not full and ident.fault != "none":  # the screening skipped the explaining away
+        _, _, band_hz, es, ident = best
+        if not recheck and ident.fault != "none":  # screened without the explaining away
             ident = identify_fault(es, ff, **full_opts)
         if ident.fault == "none":  # the smallest p-value of n_bands tests, Bonferroni-corrected
             ident = dataclasses.replace(
