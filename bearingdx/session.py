@@ -14,8 +14,8 @@ HDF5 layout (``format = "bearingdx-session"``, ``version = 1``)::
     /parameters             attrs: every field of :class:`Parameters`; custom bearing as JSON
     /processing             attrs: band_low_hz, band_high_hz (NaN = automatic), cpw, med
     /detector               attrs: name, params_json, pass_period_s, dt_s, dt_stderr_s,
-                            dt_std_s, dt_systematic_s (the detector's estimate; NaN if
-                            none; dt_systematic_s absent in older files)
+                            dt_std_s, dt_systematic_s, dt_resolution_s (the detector's
+                            estimate; NaN if none; the last two absent in older files)
     /detector/t_entry_s     (m,) the picks as the detector returned them (and t_exit_s)
     /picks/t_entry_s        (n,) float64, entry (A) time per pass
     /picks/t_exit_s         (n,) float64, exit (C) time per pass
@@ -150,7 +150,8 @@ class Session:
     time. ``pass_period_s`` is the ball-pass period the detector measured (1 / BPFO including
     slip, s; None = not measured, the cage speed then comes from the rpm).
     ``detected_picks`` and ``detector_dt_s`` / ``detector_dt_stderr_s`` /
-    ``detector_dt_std_s`` / ``detector_dt_systematic_s`` are the detector's output: while
+    ``detector_dt_std_s`` / ``detector_dt_systematic_s`` / ``detector_dt_resolution_s``
+    (the shortest interval it resolves) are the detector's output: while
     ``picks`` equal ``detected_picks`` the size comes from the detector's own interval
     estimate (e.g. a synchronous average), once edited from the median of the picks.
     ``results`` is the last result as a JSON-able dict (sizing, diagnosis, ...).
@@ -170,6 +171,7 @@ class Session:
     detector_dt_stderr_s: float | None = None
     detector_dt_std_s: float | None = None
     detector_dt_systematic_s: float | None = None
+    detector_dt_resolution_s: float | None = None
     results: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -210,6 +212,7 @@ class Session:
             "detector_dt_stderr_s": self.detector_dt_stderr_s,
             "detector_dt_std_s": self.detector_dt_std_s,
             "detector_dt_systematic_s": self.detector_dt_systematic_s,
+            "detector_dt_resolution_s": self.detector_dt_resolution_s,
             "picks_are_detected": self.picks_are_detected,
             "picks": {"t_entry_s": [a for a, _ in self.picks],
                       "t_exit_s": [c for _, c in self.picks]},
@@ -279,6 +282,7 @@ def save_session(session: Session, path: str | os.PathLike[str]) -> Path:
             det.attrs["dt_stderr_s"] = _nan(session.detector_dt_stderr_s)
             det.attrs["dt_std_s"] = _nan(session.detector_dt_std_s)
             det.attrs["dt_systematic_s"] = _nan(session.detector_dt_systematic_s)
+            det.attrs["dt_resolution_s"] = _nan(session.detector_dt_resolution_s)
             dp = np.asarray(session.detected_picks, dtype=float).reshape(-1, 2)
             det.create_dataset("t_entry_s", data=dp[:, 0])
             det.create_dataset("t_exit_s", data=dp[:, 1])
@@ -344,6 +348,7 @@ def load_session(path: str | os.PathLike[str]) -> Session:
             detector_dt_stderr_s=_opt(det.get("dt_stderr_s", math.nan)),
             detector_dt_std_s=_opt(det.get("dt_std_s", math.nan)),
             detector_dt_systematic_s=_opt(det.get("dt_systematic_s", math.nan)),
+            detector_dt_resolution_s=_opt(det.get("dt_resolution_s", math.nan)),
         )
         grp = f["detector"]
         if "t_entry_s" in grp:

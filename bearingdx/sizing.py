@@ -248,6 +248,7 @@ def size_from_interval(
     dt_systematic: float | None = None,
     speed_uncertainty: float | None = None,
     min_resolvable_samples: float = MIN_RESOLVABLE_SAMPLES,
+    dt_resolution: float | None = None,
     resolved: bool = True,
     radial_load: float | None = None,
     ball_load: float | None = None,
@@ -284,6 +285,11 @@ def size_from_interval(
         interpolation) and 1 % from the rpm alone (unknown slip of 1-3 %, Randall & Antoni).
     min_resolvable_samples : float
         Fewest samples of dt counted as resolved.
+    dt_resolution : float, optional
+        Shortest interval (s) the detector resolves in this record
+        (:attr:`~bearingdx.detectors.Detections.dt_resolution`); when longer than
+        ``min_resolvable_samples`` / fs, the bound ``min_resolvable`` is the length of this
+        interval (and a note says so).
     resolved : bool
         False when the detector itself found no separate entry event.
     radial_load : float, optional
@@ -321,9 +327,16 @@ def size_from_interval(
         else:
             notes.append(f"contact deflection {dfl * 1e6:.3g} um (given): re-contact "
                          f"{ec * 1e3:.3g} mm before the trailing edge")
-    bound = min_resolvable_length(fs, omega_c, bearing, depth,
-                                  "bridged" if reg == "bottoming" else reg,
+    bound_regime = "bridged" if reg == "bottoming" else reg
+    bound = min_resolvable_length(fs, omega_c, bearing, depth, bound_regime,
                                   min_resolvable_samples, dfl)
+    if dt_resolution is not None and math.isfinite(dt_resolution) and \
+            dt_resolution > min_resolvable_samples / fs:
+        sampled = bound
+        bound = length_for(dt_resolution, omega_c, bearing, depth, bound_regime, dfl)[0]
+        notes.append(f"resolution bound {bound * 1e3:.3g} mm: the detector resolves entry-exit "
+                     f"intervals from {dt_resolution * 1e3:.3g} ms in this record (sampling "
+                     f"alone, {min_resolvable_samples:g} samples: {sampled * 1e3:.3g} mm)")
     stderr = float(dt_stderr) if dt_stderr is not None and math.isfinite(dt_stderr) else 0.0
     ok = resolved and math.isfinite(dt) and dt >= min_resolvable_samples / fs
     if not ok:
@@ -407,6 +420,7 @@ def size_detections(detections: Any, **kwargs: Any) -> SpallSize:
     return size_from_interval(dt, dt_stderr=detections.dt_standard_error,
                               dt_spread=detections.dt_std,
                               dt_systematic=getattr(detections, "dt_systematic", None),
+                              dt_resolution=getattr(detections, "dt_resolution", None),
                               resolved=math.isfinite(dt), **kwargs)
 
 

@@ -162,6 +162,35 @@ CWRU_EXPECTED = {"97": "none", "105": "inner", "118": None, "130": "outer", "197
                  "234": "outer"}
 
 
+def test_a_spall_below_the_entry_bands_resolution_gets_that_bound():
+    # 0.7 mm at 800 rpm, 25.6 kHz: the true interval (0.47 ms) is far below what the robust
+    # detector's entry band resolves (1.5/B + onset lead). The bound reported is the length
+    # whose interval the detector could resolve - checked against the simulator's own
+    # kinematic interval at that length - not the three-sample limit (~0.2 mm here), which
+    # would wrongly suggest that any spall above it can be sized in this record
+    from bearingdx.defects import OuterRaceSpall
+    from bearingdx.simulate import OperatingPoint, simulate
+
+    op, fs = OperatingPoint(800.0, 500.0, slip=0.01), 25600.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = simulate(B, op, OuterRaceSpall(0.7e-3, DEPTH), fs=fs, duration=1.0, seed=1,
+                       snr_db=10)
+    d = analyze(sim.signal, bearing=B, rpm=800.0, load_n=500.0, calibrate=False,
+                compare=False).to_dict()
+    sp, dt_res = d["spall"], d["impacts"]["dt_resolution_s"]
+    assert sp["resolvable"] is False and sp["length_mm"] is None
+    assert dt_res > 2 * sim.events.impulse_interval
+    bound = sp["min_resolvable_mm"]
+    assert bound > 0.7 and any(n.startswith("resolution bound") for n in sp["notes"])
+    assert any(w.startswith(f"spall not sized (bound {bound:.2f} mm)") for w in d["warnings"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        at_bound = simulate(B, op, OuterRaceSpall(bound * 1e-3, DEPTH), fs=fs, duration=0.3,
+                            seed=1)
+    assert at_bound.events.impulse_interval == pytest.approx(dt_res, rel=0.02)
+
+
 @requires_cwru
 @pytest.mark.cwru
 @pytest.mark.parametrize("record", ["97", "105", "118", "130", "197", "234"])
@@ -178,9 +207,11 @@ def test_cwru_sizes_are_below_resolution(record):
         assert any(n.startswith("not sized:") and "impulse" in n for n in sp["notes"])
         assert any(w.startswith("spall not sized (bound") for w in d["warnings"])
     if d["diagnosis"]["fault"] == "outer" and d["fs_hz"] == 12000:
-        # the bound: three samples at the record's speed, contact-loss exit for the assumed
-        # 500 N (said in the warnings): the ball re-contacts e = sqrt(2 r_b delta - delta^2)
-        # before the trailing edge, or at mid-spall when L/2 < e (~0.77 mm)
+        # the bound: the shortest interval the record resolves - three samples, or the
+        # robust detector's entry band, 1.5/B plus its onset lead (at most ~0.6/B), when
+        # longer - at the record's speed, contact-loss exit for the assumed 500 N (said in
+        # the warnings): the ball re-contacts e = sqrt(2 r_b delta - delta^2) before the
+        # trailing edge, or at mid-spall when L/2 < e (~0.77 mm)
         from scipy.optimize import brentq
 
         from bearingdx.spall import recontact_deflection
@@ -191,9 +222,14 @@ def test_cwru_sizes_are_below_resolution(record):
         r0, rb = b.outer_race_radius, b.ball_diameter / 2
         delta = recontact_deflection(b, 500.0)
         e = math.sqrt(2 * rb * delta - delta**2)
+        lo, hi = d["impacts"]["parameters"]["entry_band"]
+        dt_res = d["impacts"]["dt_resolution_s"]
+        assert 1.5 / (hi - lo) <= dt_res <= 2.1 / (hi - lo)
         bound = brentq(lambda L: 2 * math.asin(L / (2 * r0)) * (L - min(e, L / 2)) / L
-                       - w * 3 / 12000, 1e-6, 5e-3)
+                       - w * max(dt_res, 3 / 12000), 1e-6, 8e-3)
         assert sp["min_resolvable_mm"] == pytest.approx(bound * 1e3, rel=0.01)
+        assert any(n.startswith("resolution bound") for n in sp["notes"]) == (
+            dt_res > 3 / 12000)
 
 
 def test_monotone_subset_drops_the_fewest_points():

@@ -414,9 +414,14 @@ def test_cwru_234_burst_before_the_exit_is_not_an_entry():
     assert det.extra["impulse_ratio"] >= 1.0
     size = size_detections(det, bearing=b, fs=sig.fs, rpm=sig.rpm)
     assert size.resolvable is False and size.length is None
+    # the bound is the length of the shortest interval the detector resolves here, its entry
+    # band's 1.5/B plus onset lead (longer than three samples); no load, no depth given:
+    # the bridged regime's mid-spall exit, L = 2 r_0 sin(omega_c dt)
+    lo, hi = det.parameters["entry_band"]
+    assert 3 / 12000 < 1.5 / (hi - lo) <= det.dt_resolution <= 2.1 / (hi - lo)
     w = 2 * math.pi * fault_frequencies(b, sig.rpm).ftf
-    assert size.min_resolvable == pytest.approx(2 * b.outer_race_radius * math.sin(w * 3 / 12000),
-                                                rel=0.01)
+    assert size.min_resolvable == pytest.approx(
+        2 * b.outer_race_radius * math.sin(w * det.dt_resolution), rel=0.01)
 
 
 def _two_mode_record(fs, dt, entry_amp, f_exit):

@@ -21,7 +21,7 @@ def _session():
     s.set_picks([(0.0300001, 0.0312345), (0.0100003, 0.0112349)])
     s.detected_picks = list(s.picks)
     s.detector_dt_s, s.detector_dt_stderr_s, s.detector_dt_std_s = 1.2344e-3, 2e-6, 1e-5
-    s.detector_dt_systematic_s = 3.1e-5
+    s.detector_dt_systematic_s, s.detector_dt_resolution_s = 3.1e-5, 8.7e-4
     return s
 
 
@@ -38,8 +38,9 @@ def test_round_trip_keeps_everything_exactly(tmp_path):
     assert r.pass_period_s == s.pass_period_s
     assert r.detected_picks == s.detected_picks and r.picks_are_detected
     assert (r.detector_dt_s, r.detector_dt_stderr_s, r.detector_dt_std_s,
-            r.detector_dt_systematic_s) == (s.detector_dt_s, s.detector_dt_stderr_s,
-                                            s.detector_dt_std_s, s.detector_dt_systematic_s)
+            r.detector_dt_systematic_s, r.detector_dt_resolution_s) == (
+        s.detector_dt_s, s.detector_dt_stderr_s, s.detector_dt_std_s,
+        s.detector_dt_systematic_s, s.detector_dt_resolution_s)
     assert r.results == s.results
     assert r.intervals().tolist() == pytest.approx([0.0012346, 0.0012344])
 

@@ -207,6 +207,11 @@ class Detections:
         1-sigma uncertainty of ``dt_estimate`` (s) that more passes do not reduce, when the
         detector knows it: e.g. the band-limit ambiguity of its onset rule
         (:func:`bearingdx.detectors.onset_lead`). Sizing adds it as its own component.
+    dt_resolution : float, optional
+        Shortest entry-exit interval (s) the detector can tell from a single impact in this
+        record, when it knows it (the robust detector: its entry band's limit, whether or
+        not it resolved the entry). Sizing reports the spall length of that interval as the
+        record's resolution bound when it exceeds the sampling limit.
     parameters : mapping
         Every parameter value used (defaults included), for the output's provenance.
     warnings : tuple of str
@@ -222,6 +227,7 @@ class Detections:
     dt_estimate: float | None = None
     dt_stderr: float | None = None
     dt_systematic: float | None = None
+    dt_resolution: float | None = None
     parameters: Mapping[str, Any] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
@@ -306,6 +312,7 @@ class Detections:
             "dt_estimate_s": self.dt_best,
             "dt_stderr_s": self.dt_standard_error,
             "dt_systematic_s": self.dt_systematic,
+            "dt_resolution_s": self.dt_resolution,
             "parameters": dict(self.parameters),
             "warnings": list(self.warnings),
         }

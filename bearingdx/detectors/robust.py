@@ -823,6 +823,12 @@ def entry_lobe_mixture(per_pass: np.ndarray, dt: float, band_e: tuple[float, flo
 ENTRY_RESOLUTION = 1.5
 
 
+def entry_resolution(band_e: tuple[float, float], lead: float) -> float:
+    """Shortest entry-exit interval (s) the entry band ``band_e`` (Hz) of onset lead
+    ``lead`` (s) resolves: ``ENTRY_RESOLUTION`` / B + ``lead``."""
+    return ENTRY_RESOLUTION / (band_e[1] - band_e[0]) + lead
+
+
 def entry_resolution_gate(dt: float, band_e: tuple[float, float], lead: float) -> str:
     """'' when an entry ``dt`` (s) before the exit can be told from the exit in the entry
     band ``band_e`` (Hz) whose onset lead (:func:`onset_lead`) is ``lead`` (s).
@@ -832,7 +838,7 @@ def entry_resolution_gate(dt: float, band_e: tuple[float, float], lead: float) -
     interval the reading allows, ``dt`` - ``lead``: a sharp entry reads up to ``lead``
     early, so a measured ``dt`` just past 1.5/B can come from a true interval the band does
     not resolve (docs/diagnosis.md, "Eleventh round")."""
-    res = ENTRY_RESOLUTION / (band_e[1] - band_e[0]) + lead
+    res = entry_resolution(band_e, lead)
     if dt >= res:
         return ""
     return (f"the entry candidate {dt * 1e3:.3g} ms before the exits is closer than the entry "
@@ -1736,7 +1742,7 @@ class RobustDetector(DetectorBase):
                       smooth=smooth)
         return Detections(
             self.name, t_entry, t_exit, conf, dt_estimate=dt_avg, dt_stderr=dt_se,
-            dt_systematic=dt_sys,
+            dt_systematic=dt_sys, dt_resolution=entry_resolution(band_e, lead_e),
             parameters=params, warnings=tuple(warnings),
             extra={"tau_s": grid.tau, "average_entry": avg_e, "average_exit": avg_x,
                    "entry_strength": strength, "exit_snr": snr_x, "period_s": period,

@@ -261,6 +261,7 @@ class Detected:
     dt_stderr: float          # its standard error, s (NaN if unknown)
     dt_std: float             # pass-to-pass spread, s
     dt_systematic: float      # its uncertainty more passes do not reduce, s (NaN if unknown)
+    dt_resolution: float      # the shortest interval it resolves here, s (NaN if unknown)
 
 
 def run_detector(info: DetectorInfo, x: np.ndarray, fs: float, context: Any,
@@ -279,7 +280,8 @@ def run_detector(info: DetectorInfo, x: np.ndarray, fs: float, context: Any,
     return Detected(sorted(zip(entry[ok].tolist(), exit_[ok].tolist(), strict=True)),
                     tuple(out.warnings), period, out, float(out.dt_best),
                     float(out.dt_standard_error), float(out.dt_std),
-                    math.nan if out.dt_systematic is None else float(out.dt_systematic))
+                    math.nan if out.dt_systematic is None else float(out.dt_systematic),
+                    math.nan if out.dt_resolution is None else float(out.dt_resolution))
 
 
 # --- sizing -----------------------------------------------------------------------------------
@@ -328,7 +330,8 @@ def _load_or_none(params: Parameters) -> float | None:
 def size_from_estimate(dt: float, dt_stderr: float | None, dt_spread: float | None,
                        picks: Sequence[tuple[float, float]], params: Parameters, fs: float,
                        rpm: float, measured_bpfo_hz: float | None = None,
-                       dt_systematic: float | None = None) -> dict[str, Any]:
+                       dt_systematic: float | None = None,
+                       dt_resolution: float | None = None) -> dict[str, Any]:
     """Spall length from a detector's own interval estimate (e.g. the robust detector's
     synchronous average), exactly as :func:`bearingdx.sizing.size_detections` sizes its
     detections: used while the picks are the detector's, untouched."""
@@ -339,7 +342,8 @@ def size_from_estimate(dt: float, dt_stderr: float | None, dt_spread: float | No
         measured_bpfo_hz=measured_bpfo_hz, depth=params.spall_depth_m, regime="auto",
         radial_load=_load_or_none(params),
         dt_stderr=dt_stderr if dt_stderr is not None and math.isfinite(dt_stderr) else None,
-        dt_spread=dt_spread, dt_systematic=dt_systematic, resolved=math.isfinite(dt))
+        dt_spread=dt_spread, dt_systematic=dt_systematic, dt_resolution=dt_resolution,
+        resolved=math.isfinite(dt))
     d = size.to_dict()
     arr = np.asarray(picks, float).reshape(-1, 2)
     dts = arr[:, 1] - arr[:, 0]

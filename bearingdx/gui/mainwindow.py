@@ -422,6 +422,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self.session.detector_dt_stderr_s = None
             self.session.detector_dt_std_s = None
             self.session.detector_dt_systematic_s = None
+            self.session.detector_dt_resolution_s = None
             self.session.results = {}
             self.undo_stack.clear()
             self.reference = None
@@ -672,6 +673,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.session.detector_dt_std_s = out.dt_std if math.isfinite(out.dt_std) else None
         self.session.detector_dt_systematic_s = (
             out.dt_systematic if math.isfinite(out.dt_systematic) else None)
+        self.session.detector_dt_resolution_s = (
+            out.dt_resolution if math.isfinite(out.dt_resolution) else None)
         self.detector_warnings = [f"detector {info.name}: {w}" for w in out.warnings]
         self.session.detector = info.name
         self.session.detector_params = values
@@ -786,7 +789,7 @@ class MainWindow(QtWidgets.QMainWindow):
                         result = backend.size_from_estimate(
                             ss.detector_dt_s, ss.detector_dt_stderr_s, ss.detector_dt_std_s,
                             picks, ss.parameters, self.signal.fs, rpm, bpfo,
-                            ss.detector_dt_systematic_s)
+                            ss.detector_dt_systematic_s, ss.detector_dt_resolution_s)
                     else:
                         result = backend.size_from_picks(
                             [(a - t0, c - t0) for a, c in picks], ss.parameters,
@@ -987,6 +990,7 @@ class MainWindow(QtWidgets.QMainWindow):
                                detector_dt_stderr_s=s.detector_dt_stderr_s,
                                detector_dt_std_s=s.detector_dt_std_s,
                                detector_dt_systematic_s=s.detector_dt_systematic_s,
+                               detector_dt_resolution_s=s.detector_dt_resolution_s,
                                results={})
         self.undo_stack.clear()
         self.reference = self.ref_spectrum = None
