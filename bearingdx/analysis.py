@@ -459,6 +459,7 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
     options.update(calibration_sizes_mm=(lengths * 1e3).tolist(), calibration_seed=settings.seed,
                    calibration_duration_s=duration, calibration_snr_db=snr,
                    calibration_slip=slip, calibration_refined_mm=info["refined_mm"],
+                   calibration_verified_mm=info["verified_mm"],
                    calibration_replicates=info["replicates"],
                    calibration_coarse_replicates=info["coarse_replicates"],
                    calibration_rejected_mm=info["rejected_mm"],
@@ -491,7 +492,7 @@ def _calibrate(size, x, fs, brg, rpm, load_n, depth, model, det, detector, dpara
     out = size_calibrated(size, curve, fs, depth=depth or DEFAULT_SIM_DEPTH,
                           ball_radius=brg.ball_diameter / 2, bearing=brg,
                           dt_scatter=scatter if math.isfinite(scatter) else None,
-                          n_replicates=info["replicates"])
+                          n_replicates=info["replicates"], measured_bracket=not sizes_mm)
     if not out.resolvable:
         warnings.append("model calibration: " + next(
             (n for n in out.notes if n.startswith("not sized:")), "not sized"))

@@ -796,6 +796,11 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
        the bracket then reaches the nearest tried length whose run failed - and step 2
        again. ``info["refined_mm"]`` lists the lengths of both rounds; the replicate
        scatter is pooled over them.
+    6. When a solution's bracketing points have a simulated size without a point between
+       them (:func:`unmeasured_between`: the inversion would interpolate across sizes the
+       detector did not measure), the sizes at the solution and :data:`VERIFY_STEPS` from
+       it are simulated ``replicates`` times (``info["verified_mm"]``), and step 2 runs
+       again.
 
     ``workers``: threads for the simulated runs (:func:`calibration_curve`).
 
@@ -846,7 +851,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
         new = np.linspace(lo, hi, n_refine + 2)[1:-1]
         Lr, dr, runs, kr, off_r, cens_r = _replicated_points(
             measure, simulator, new, depth, replicates, seed + 7919 * (rnd + 1), detector,
-            workers, sub(0.5 + 0.25 * rnd, 0.75 + 0.25 * rnd), cancel)
+            workers, sub(0.5 + 0.2 * rnd, 0.7 + 0.2 * rnd), cancel)
         L_all += list(Lr)
         d_all += list(dr)
         k_all += list(kr)
@@ -859,6 +864,31 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
                   if info["replicate_dof"] else 0.0) + s_r**2 * dof_r
             info["replicate_dof"] += dof_r
             info["replicate_dt_std_s"] = math.sqrt(ss / info["replicate_dof"])
+    # 6. a solution read across simulated sizes the detector did not measure rests on no
+    #    point near it: the sizes at and next to it are simulated, so that it is read on
+    #    points there, or refused (size_calibrated) when the detector measures none of them
+    info["verified_mm"] = []
+    if n_refine > 0 and math.isfinite(dt_measured):
+        La, da = np.array(L_all), np.array(d_all)
+        dcur = np.full(La.size, math.nan)
+        kept = monotone_subset(La, da)
+        dcur[kept] = da[kept]
+        new_v: list[float] = []
+        for sol in CalibrationCurve(La, dcur, detector).chain_solutions(dt_measured):
+            span = unmeasured_between(La, dcur, sol[0])
+            if span is not None:
+                new_v += [sol[0] * (1 + f) for f in VERIFY_STEPS
+                          if span[0] < sol[0] * (1 + f) < span[1]]
+        if new_v:
+            Lv, dv, runs, kv, off_v, cens_v = _replicated_points(
+                measure, simulator, sorted(new_v), depth, replicates, seed + 7919 * 3,
+                detector, workers, sub(0.9, 1.0), cancel)
+            L_all += list(Lv)
+            d_all += list(dv)
+            k_all += list(kv)
+            off += off_v
+            cens += cens_v
+            info["verified_mm"] = (Lv * 1e3).tolist()
     La, da = np.array(L_all), np.array(d_all)
     keep = monotone_subset(La, da)
     # a length whose every run failed (NaN) is not a point that broke the rise
@@ -892,6 +922,27 @@ MAX_RELATIVE_UNCERTAINTY = 0.25
 CALIBRATION_SLOPE_BAND = (0.5, 4.0)
 
 
+#: Relative offsets of the sizes simulated at and next to a calibrated solution whose
+#: bracketing points span sizes the detector did not measure (step 6 of
+#: :func:`robust_calibration_curve`): the size is then read on points within +-5 %,
+#: half the issue's 10 % target, instead of across the gap.
+VERIFY_STEPS = (-0.05, 0.0, 0.05)
+
+
+def unmeasured_between(lengths: np.ndarray, dt: np.ndarray, length: float
+                       ) -> tuple[float, float, list[float]] | None:
+    """The simulated sizes (m) with a point (finite ``dt``) next to ``length`` on either
+    side and the simulated sizes between them without one (failed, censored or rejected
+    runs); None when ``length`` is not inside the points or nothing lies between them."""
+    ok = np.isfinite(dt)
+    below, above = lengths[ok & (lengths <= length)], lengths[ok & (lengths >= length)]
+    if not (below.size and above.size):
+        return None
+    a, b = float(below.max()), float(above.min())
+    gap = sorted({float(v) for v in lengths[~ok & (lengths > a) & (lengths < b)]})
+    return (a, b, gap) if gap else None
+
+
 def _unsized_neighbours(curve: CalibrationCurve, length: float | None
                         ) -> tuple[float, float] | None:
     """The simulated sizes (m) next to ``length`` (m) on either side when the calibration
@@ -912,8 +963,8 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
                     speed_uncertainty: float | None = None, *, depth: float | None = None,
                     ball_radius: float | None = None, dt_scatter: float | None = None,
                     n_replicates: int = 1, bearing: Bearing | None = None,
-                    max_relative_uncertainty: float = MAX_RELATIVE_UNCERTAINTY
-                    ) -> SpallSize:
+                    max_relative_uncertainty: float = MAX_RELATIVE_UNCERTAINTY,
+                    measured_bracket: bool = False) -> SpallSize:
     """Model-calibrated size: invert ``curve`` at the measured dt on the monotone piece that
     spans it (:meth:`CalibrationCurve.chain_solutions`); the uncertainty components are those
     of ``geometric`` re-mapped through the curve's slope.
@@ -950,6 +1001,9 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
       (``min_resolvable``). Otherwise, outside the curve, ``geometric`` is kept.
     * unmeasured: a calibrated size between two simulated sizes at which the calibration
       kept no point (a piece spanning them) is not resolvable, as the geometric one above.
+      With ``measured_bracket`` (the curve simulated the sizes next to such a solution,
+      step 6 of :func:`robust_calibration_curve`) so is a size whose bracketing points
+      still have a simulated size without a point between them.
     * precision: a calibrated 1-sigma uncertainty above ``max_relative_uncertainty`` of the
       size: not resolvable (the record does not pin the size).
 
@@ -1063,6 +1117,14 @@ def size_calibrated(geometric: SpallSize, curve: CalibrationCurve, fs: float,
     gap = _unsized_neighbours(curve, L)
     if gap is not None:
         return refuse(unmeasured_here("calibrated", L, gap))
+    span = unmeasured_between(curve.lengths, curve.dt, L) if measured_bracket else None
+    if span is not None:
+        return refuse(f"the calibrated size {L * 1e3:.3g} mm is read between the simulated "
+                      f"sizes {span[0] * 1e3:.3g} and {span[1] * 1e3:.3g} mm, across "
+                      + ", ".join(f"{v * 1e3:.3g}" for v in span[2])
+                      + " mm where the detector measured none of the simulated records, even "
+                      "with the sizes next to the solution simulated: the model does not "
+                      "confirm the measured interval there")
     su = speed_uncertainty if speed_uncertainty is not None else (
         0.002 if geometric.cage_source == "measured BPFO" else 0.01)
     comp = {

@@ -106,6 +106,7 @@ def run_case(case: dict, duration: float, calibrate: bool = True, cal_seed_offse
         out.update(cal_snr_db=opts.get("calibration_snr_db"),
                    cal_rejected_mm=opts.get("calibration_rejected_mm"),
                    cal_refined_mm=opts.get("calibration_refined_mm"),
+                   cal_verified_mm=opts.get("calibration_verified_mm"),
                    cal_off_kinematics_mm=opts.get("calibration_off_kinematics_mm"),
                    cal_censored_mm=opts.get("calibration_censored_mm"),
                    cal_points=[(a, math.nan if v is None else v) for a, v in pts],

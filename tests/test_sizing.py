@@ -572,6 +572,57 @@ def test_robust_calibration_refines_again_when_the_first_bracket_misses():
     assert cal.length == pytest.approx(true_L, rel=1e-3)
 
 
+def test_a_solution_across_unmeasured_sizes_is_simulated_next_to_it():
+    # the detector does not measure the simulated records at 1.81 and 3.30 mm (the coarse
+    # candidates there fail), so the first curve reads 2.6 mm between 2.25 and 3.50 mm,
+    # across the failed 3.30 mm; the sizes at and +-5 % from the solution are simulated and
+    # the size is read on them. Reference: bridged kinematics, exact here.
+    from bearingdx.sizing import VERIFY_STEPS, robust_calibration_curve
+
+    lengths = np.geomspace(0.3e-3, 6e-3, 6)
+
+    def simulator(length, depth, seed):
+        return np.array([length]), _FS_C
+
+    def gap_detector(lo, hi):
+        def measure(x, fs):
+            if any(abs(x[0] - c) < 0.05e-3 for c in (1.81e-3, 3.30e-3)) or lo < x[0] < hi:
+                raise ParameterError("refused")
+            return _bridged_dt(x[0])
+        return measure
+
+    true_L = 2.6e-3
+    dt = _bridged_dt(true_L)
+    curve, info = robust_calibration_curve(gap_detector(0, 0), simulator, lengths, None, dt,
+                                           seed=3, replicates=1)
+    assert info["verified_mm"] == pytest.approx([true_L * 1e3 * (1 + f) for f in VERIFY_STEPS],
+                                                rel=2e-3)
+    cal = size_calibrated(_geo_for(true_L), curve, _FS_C, bearing=B, measured_bracket=True)
+    assert cal.resolvable and cal.length == pytest.approx(true_L, rel=1e-3)
+    # a detector that measures none of the sizes next to the solution either (2.3-3.4 mm):
+    # the record's interval is not confirmed by the model there - not sized (seed 290 #6 of
+    # the model campaign, 0.85 mm read as 1.20 mm across three failed sizes: +41 % so)
+    curve, info = robust_calibration_curve(gap_detector(2.3e-3, 3.4e-3), simulator, lengths,
+                                           None, dt, seed=3, replicates=1)
+    assert len(info["verified_mm"]) == 3
+    cal = size_calibrated(_geo_for(true_L), curve, _FS_C, bearing=B, measured_bracket=True)
+    assert not cal.resolvable and cal.length is None
+    assert any(n.startswith("not sized:") and ("did not measure" in n or "measured none" in n)
+               for n in cal.notes)
+    # the solution moved past the sizes simulated next to it, onto a piece across the failed
+    # 1.81 mm: without the requirement it is interpolated there, with it refused
+    from bearingdx.sizing import CalibrationCurve
+
+    Lg = np.array([0.994, 1.14, 1.20, 1.26, 1.81, 3.50]) * 1e-3
+    d = np.array([_bridged_dt(v) for v in Lg])
+    d[4] = np.nan
+    moved = CalibrationCurve(Lg, d, "x")
+    assert size_calibrated(_geo_for(1.4e-3), moved, _FS_C, bearing=B).resolvable
+    cal = size_calibrated(_geo_for(1.4e-3), moved, _FS_C, bearing=B, measured_bracket=True)
+    assert not cal.resolvable and any("even with the sizes next to the solution" in n
+                                      for n in cal.notes)
+
+
 def test_calibration_inverts_a_robust_local_line_not_the_noisy_points():
     # bridged kinematics (the independent reference) sampled at 1.8-3.4 mm; the 3.0 mm
     # simulated detection read 0.05 ms short (a lobe switch, not noise): still a rising curve
