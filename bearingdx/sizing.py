@@ -799,8 +799,8 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     6. When a solution's bracketing points have a simulated size without a point between
        them (:func:`unmeasured_between`: the inversion would interpolate across sizes the
        detector did not measure), the sizes at the solution and :data:`VERIFY_STEPS` from
-       it are simulated ``replicates`` times (``info["verified_mm"]``), and step 2 runs
-       again.
+       it are simulated ``replicates`` times (``info["verified_mm"]``; their scatter is
+       pooled too), and step 2 runs again.
 
     ``workers``: threads for the simulated runs (:func:`calibration_curve`).
 
@@ -810,6 +810,15 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     def sub(lo: float, hi: float):
         return (None if progress is None else
                 (lambda f, m: report(progress, lo + (hi - lo) * f, m)))
+
+    def pool_scatter(runs: list[np.ndarray]) -> None:
+        """Pool the replicate scatter of the refined lengths' runs over the rounds."""
+        s_r, dof_r = replicate_scatter(runs)
+        if dof_r:
+            ss = (info["replicate_dt_std_s"] ** 2 * info["replicate_dof"]
+                  if info["replicate_dof"] else 0.0) + s_r**2 * dof_r
+            info["replicate_dof"] += dof_r
+            info["replicate_dt_std_s"] = math.sqrt(ss / info["replicate_dof"])
 
     Lc, dc, _, kc, off, cens = _replicated_points(
         measure, simulator, sorted(float(v) for v in lengths), depth, coarse_replicates, seed,
@@ -858,12 +867,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
         off += off_r
         cens += cens_r
         info["refined_mm"] += (Lr * 1e3).tolist()
-        s_r, dof_r = replicate_scatter(runs)
-        if dof_r:  # pooled over both rounds
-            ss = (info["replicate_dt_std_s"] ** 2 * info["replicate_dof"]
-                  if info["replicate_dof"] else 0.0) + s_r**2 * dof_r
-            info["replicate_dof"] += dof_r
-            info["replicate_dt_std_s"] = math.sqrt(ss / info["replicate_dof"])
+        pool_scatter(runs)
     # 6. a solution read across simulated sizes the detector did not measure rests on no
     #    point near it: the sizes at and next to it are simulated, so that it is read on
     #    points there, or refused (size_calibrated) when the detector measures none of them
@@ -889,6 +893,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
             off += off_v
             cens += cens_v
             info["verified_mm"] = (Lv * 1e3).tolist()
+            pool_scatter(runs)
     La, da = np.array(L_all), np.array(d_all)
     keep = monotone_subset(La, da)
     # a length whose every run failed (NaN) is not a point that broke the rise
