@@ -1062,8 +1062,9 @@ def identify_fault(
     wres = results[win]
     conf = wres["conf"]
     # explaining away: do the other faults still stand once the winner's family is removed?
-    Q = mask_family(P, wres) if explain_away else P
-    for other in (n for n in active if n != win and explain_away):
+    others = [n for n in active if n != win] if explain_away else []
+    Q = mask_family(P, wres) if others else P
+    for other in others:
         ores = analyse(other, Q)
         for e in evidence:
             if e["fault"] == FAULT_NAMES[other]:
