@@ -680,7 +680,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.session.detector_params = values
         if not picks:
             self.info(f"{info.name}: no passes detected")
+        before = list(self.session.picks)
         self.set_picks(picks, f"detect ({info.name})")
+        if self.session.picks == before:  # no undo step: the results follow this detection
+            self.update_results()
         self.info(f"{info.name}: {len(picks)} passes")
         if picks:
             a, c = picks[0]
@@ -772,7 +775,11 @@ class MainWindow(QtWidgets.QMainWindow):
     def _show_sizing(self, picks: list[tuple[float, float]]) -> dict[str, Any] | None:
         """Compute the size for ``picks`` and show it; returns the result (None if none)."""
         result, err = None, None
-        if picks and self.signal is not None:
+        ss = self.session
+        # a detector that resolved no entry leaves no picks: its bound is still the result
+        refused = (not picks and ss.detector is not None and not ss.detected_picks
+                   and ss.detector_dt_resolution_s is not None)
+        if (picks or refused) and self.signal is not None:
             ok, why = backend.feature("sizing")
             rpm = self.rpm()
             if not ok:
@@ -784,10 +791,11 @@ class MainWindow(QtWidgets.QMainWindow):
                     t0 = self.signal.start_time
                     bpfo = (1.0 / self.session.pass_period_s if self.session.pass_period_s
                             else None)
-                    ss = self.session
-                    if picks == ss.detected_picks and ss.detector_dt_s is not None:
+                    if picks == ss.detected_picks and (ss.detector_dt_s is not None
+                                                       or refused):
                         result = backend.size_from_estimate(
-                            ss.detector_dt_s, ss.detector_dt_stderr_s, ss.detector_dt_std_s,
+                            math.nan if ss.detector_dt_s is None else ss.detector_dt_s,
+                            ss.detector_dt_stderr_s, ss.detector_dt_std_s,
                             picks, ss.parameters, self.signal.fs, rpm, bpfo,
                             ss.detector_dt_systematic_s, ss.detector_dt_resolution_s)
                     else:

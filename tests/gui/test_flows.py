@@ -38,6 +38,26 @@ def _contact_loss_length_mm(dt: float, omega_c: float, race_radius: float, ball_
 
 
 @needs_detect
+def test_a_detector_that_resolves_no_entry_shows_its_bound(window, qtbot, tmp_path, errors):
+    # a 0.1 ms double impact: the robust detector finds the exits but no entry its entry band
+    # resolves, so there are no picks; the result is "not sized" with the length of the
+    # shortest interval the detector resolves (longer than three samples), not nothing
+    path, _ = write_record(tmp_path, duration=0.4, dt=1e-4)
+    assert window.open_file(path)
+    assert window.picking_panel.select_detector("robust")
+    window.detect()
+    assert window.session.picks == [] and not errors
+    dt_res = window.session.detector_dt_resolution_s
+    assert dt_res > 3 / FS
+    r = window.sizing
+    assert r is not None and r["resolvable"] is False and r["length_mm"] is None
+    sampled = backend.size_from_estimate(math.nan, None, None, [], window.session.parameters,
+                                         FS, RPM)["min_resolvable_mm"]
+    assert r["min_resolvable_mm"] > sampled
+    assert f"{r['min_resolvable_mm']:.2f} mm" in window.results_panel.size.text()
+
+
+@needs_detect
 def test_open_detect_drag_exit_marker_changes_size(window, qtbot, tmp_path, errors):
     path, rec = write_record(tmp_path, duration=0.4)
     window.show()
