@@ -751,6 +751,13 @@ def _replicated_points(measure, simulator, lengths, depth, replicates: int, seed
     return np.array(Ls), np.array(out), runs, np.array(truth), off, censored
 
 
+def _on_the_rise(dt: np.ndarray, kept: np.ndarray) -> np.ndarray:
+    """``dt`` at the ``kept`` points (:func:`monotone_subset`), NaN at the others."""
+    out = np.full(dt.size, math.nan)
+    out[kept] = dt[kept]
+    return out
+
+
 def replicate_scatter(runs: list[np.ndarray]) -> tuple[float, int]:
     """Pooled standard deviation (s) of the detector's dt between independent simulated
     records of the same length (each length's runs about their own mean), and its degrees
@@ -834,11 +841,9 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
             break
         La, da = np.array(L_all), np.array(d_all)
         kept = monotone_subset(La, da)
-        if rnd > 0:
-            dcur = np.full(La.size, math.nan)
-            dcur[kept] = da[kept]
-            if CalibrationCurve(La, dcur, detector).chain_solutions(dt_measured):
-                break
+        if rnd > 0 and CalibrationCurve(La, _on_the_rise(da, kept),
+                                        detector).chain_solutions(dt_measured):
+            break
         Lk, dk = La[kept], da[kept]
         if Lk.size < 1:
             break
@@ -874,9 +879,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     info["verified_mm"] = []
     if n_refine > 0 and math.isfinite(dt_measured):
         La, da = np.array(L_all), np.array(d_all)
-        dcur = np.full(La.size, math.nan)
-        kept = monotone_subset(La, da)
-        dcur[kept] = da[kept]
+        dcur = _on_the_rise(da, monotone_subset(La, da))
         new_v: list[float] = []
         for sol in CalibrationCurve(La, dcur, detector).chain_solutions(dt_measured):
             span = unmeasured_between(La, dcur, sol[0])
@@ -906,8 +909,7 @@ def robust_calibration_curve(measure, simulator, lengths, depth, dt_measured: fl
     report(progress, 1.0, "calibration done")
     # every simulated length stays in the curve (its output and plots show what was tried);
     # a rejected point's dt is NaN there, so the inversion never uses it
-    dk = np.full(La.size, math.nan)
-    dk[keep] = da[keep]
+    dk = _on_the_rise(da, keep)
     order = np.argsort(La, kind="stable")
     return CalibrationCurve(La[order], dk[order], detector, np.array(k_all)[order]), info
 

@@ -777,7 +777,7 @@ class MainWindow(QtWidgets.QMainWindow):
         result, err = None, None
         ss = self.session
         # a detector that resolved no entry leaves no picks: its bound is still the result
-        refused = (not picks and ss.detector is not None and not ss.detected_picks
+        refused = (not picks and not ss.detected_picks
                    and ss.detector_dt_resolution_s is not None)
         if (picks or refused) and self.signal is not None:
             ok, why = backend.feature("sizing")
